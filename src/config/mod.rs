@@ -1,0 +1,199 @@
+//! Configuration: `pipeline.toml`, scenes and `--set` overrides, validated once.
+//!
+//! A stage reads only the sections it depends on ([`Config::section_text`]); the
+//! text and hash of those sections go into every artifact it writes, so that a
+//! change of one section re-runs only the stages that read it.
+
+mod sections;
+mod validate;
+
+pub use sections::*;
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// The whole model configuration, one field per section of `pipeline.toml`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    pub material: Material,
+    pub aggregate: Aggregate,
+    pub atmosphere: Atmosphere,
+    pub trajectory: Trajectory,
+    pub flow: Flow,
+    pub radiation: Radiation,
+    pub dem: Dem,
+    pub thermal: Thermal,
+    pub coupling: Coupling,
+}
+
+/// Names of the sections, in file order.
+pub const SECTIONS: &[&str] =
+    &["material", "aggregate", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling"];
+
+/// Where a config comes from: a base file, an optional scene and `--set` overrides.
+#[derive(Debug, Clone, Default)]
+pub struct ConfigSource {
+    pub file: Option<PathBuf>,
+    pub scene: Option<String>,
+    pub sets: Vec<String>,
+}
+
+impl Config {
+    /// Reads, merges, deserialises and validates a config.
+    pub fn load(src: &ConfigSource) -> Result<Config> {
+        let mut table = toml::Table::new();
+        if let Some(file) = &src.file {
+            merge(&mut table, read_table(file)?);
+            if let Some(scene) = &src.scene {
+                let path = scene_path(file, scene);
+                merge(&mut table, read_table(&path)?);
+            }
+        } else if let Some(scene) = &src.scene {
+            merge(&mut table, read_table(&scene_path(Path::new("pipeline.toml"), scene))?);
+        }
+        for set in &src.sets {
+            apply_set(&mut table, set)?;
+        }
+        let name = describe(src);
+        let cfg = Self::from_table(table, &name)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Parses TOML text (no scene, no overrides) and validates it.
+    pub fn from_toml_str(text: &str, name: &str) -> Result<Config> {
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| Error::ConfigParse { source_name: name.into(), message: e.to_string() })?;
+        let cfg = Self::from_table(table, name)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    fn from_table(table: toml::Table, name: &str) -> Result<Config> {
+        let value = toml::Value::Table(table);
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            Error::ConfigParse { source_name: name.into(), message: explain_serde(&path, &inner) }
+        })
+    }
+
+    /// The resolved TOML text of the named sections, in the given order.
+    pub fn section_text(&self, names: &[&str]) -> String {
+        let full = toml::Value::try_from(self).expect("config serialises");
+        let mut out = String::new();
+        for name in names {
+            let mut one = toml::Table::new();
+            if let Some(v) = full.get(*name) {
+                one.insert((*name).to_string(), v.clone());
+            }
+            out.push_str(&toml::to_string(&one).expect("section serialises"));
+            out.push('\n');
+        }
+        out
+    }
+
+    /// SHA-256 (hex) of [`Config::section_text`].
+    pub fn section_hash(&self, names: &[&str]) -> String {
+        sha256_hex(self.section_text(names).as_bytes())
+    }
+
+    /// Environment temperature of Eq. 12, T_env = (E_0 / (4 ε σ))^(1/4) (K).
+    pub fn environment_temperature_K(&self) -> f64 {
+        crate::thermal::environment_temperature(self.radiation.solar_constant_W_m2, self.material.emissivity)
+    }
+
+    /// Initial grain temperature: `thermal.initial_temperature_K`, else T_env.
+    pub fn initial_temperature_K(&self) -> f64 {
+        self.thermal.initial_temperature_K.unwrap_or_else(|| self.environment_temperature_K())
+    }
+}
+
+/// SHA-256 of bytes as lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn describe(src: &ConfigSource) -> String {
+    let mut s = src.file.as_ref().map(|f| f.display().to_string()).unwrap_or_else(|| "(defaults)".into());
+    if let Some(scene) = &src.scene {
+        s.push_str(&format!(" + scene {scene}"));
+    }
+    if !src.sets.is_empty() {
+        s.push_str(" + --set");
+    }
+    s
+}
+
+/// `scenes/<name>.toml` beside the base config, or the path itself if it ends in `.toml`.
+pub fn scene_path(base: &Path, scene: &str) -> PathBuf {
+    if scene.ends_with(".toml") {
+        PathBuf::from(scene)
+    } else {
+        base.parent().unwrap_or(Path::new(".")).join("scenes").join(format!("{scene}.toml"))
+    }
+}
+
+fn read_table(path: &Path) -> Result<toml::Table> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::ConfigParse {
+        source_name: path.display().to_string(),
+        message: format!("cannot read the file: {e}"),
+    })?;
+    text.parse::<toml::Table>().map_err(|e| Error::ConfigParse {
+        source_name: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Deep merge: tables merge key by key, anything else is replaced.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Applies one `section.key=value` override; the value is TOML.
+fn apply_set(table: &mut toml::Table, set: &str) -> Result<()> {
+    let bad = |m: &str| Error::ConfigParse { source_name: format!("--set {set}"), message: m.to_string() };
+    let (key, value) = set.split_once('=').ok_or_else(|| bad("expected section.key=value"))?;
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
+        return Err(bad("the key must be section.key, e.g. aggregate.porosity"));
+    }
+    let parsed: toml::Table = format!("v = {}", value.trim()).parse().map_err(|_| {
+        bad("the value must be a TOML value: numbers as they are, strings quoted, e.g. trajectory.earth='\"flat\"'")
+    })?;
+    let value = parsed.get("v").cloned().ok_or_else(|| bad("empty value"))?;
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = match entry {
+            toml::Value::Table(tt) => tt,
+            _ => return Err(bad(&format!("`{p}` is not a section"))),
+        };
+    }
+    t.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// Turns serde's message into one that names the full key.
+fn explain_serde(path: &str, inner: &str) -> String {
+    if let Some(rest) = inner.strip_prefix("unknown field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        let key = if path == "." || path.is_empty() { field.to_string() } else { format!("{path}.{field}") };
+        let allowed = rest.split_once("expected ").map(|x| x.1).unwrap_or("");
+        return format!("unknown config key `{key}`; allowed here: {allowed}");
+    }
+    format!("config key `{path}`: {inner}")
+}

@@ -1,0 +1,294 @@
+//! The config sections. `Default` reproduces the paper's Table 1 and Section 4
+//! (the Draconid meteor no. 96 of Borovička et al. 2007); every key carries its
+//! SI unit in its name.
+
+use serde::{Deserialize, Serialize};
+
+/// `[material]`: grain material, Table 1 of the paper.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Material {
+    /// ρ_Grains, grain density (kg m⁻³). Default 3000, Table 1 (Borovička et al. 2007).
+    pub grain_density_kg_m3: f64,
+    /// E, Young modulus (Pa). Default 54e9, Table 1 (Ringl & Urbassek 2012).
+    pub youngs_modulus_Pa: f64,
+    /// ν, Poisson ratio (–). Default 0.17, Table 1.
+    pub poisson_ratio: f64,
+    /// γ, surface energy ("surface tension" in Table 1) (J m⁻²). Default 0.014 (Heim et al. 1999).
+    pub surface_energy_J_m2: f64,
+    /// ξ_yield, critical rolling displacement (m). Default 3.2e-9, Table 1 (Heim et al. 1999).
+    pub critical_rolling_displacement_m: f64,
+    /// c_p, specific heat capacity (J kg⁻¹ K⁻¹). Default 1000, Table 1 (Campbell-Brown & Koschny 2004).
+    pub specific_heat_J_kg_K: f64,
+    /// k, thermal conductivity (W m⁻¹ K⁻¹). Default 3, Table 1.
+    pub conductivity_W_m_K: f64,
+    /// T_B, boiling temperature at sea-level pressure (K). Default 2100, Table 1.
+    pub boiling_temperature_K: f64,
+    /// ψ, condensation coefficient (–). Default 0.5, Table 1.
+    pub condensation_coefficient: f64,
+    /// μ, average atomic mass of the meteoroid material (u). Default 23, Table 1.
+    pub atomic_mass_u: f64,
+    /// L, specific heat of ablation (J kg⁻¹). Default 3.5e6, Table 1 (Campbell-Brown & Koschny 2004).
+    pub heat_of_ablation_J_kg: f64,
+    /// ε, emissivity (–). Default 1 (black body), Table 1.
+    pub emissivity: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            grain_density_kg_m3: 3000.0,
+            youngs_modulus_Pa: 54e9,
+            poisson_ratio: 0.17,
+            surface_energy_J_m2: 0.014,
+            critical_rolling_displacement_m: 32e-10,
+            specific_heat_J_kg_K: 1000.0,
+            conductivity_W_m_K: 3.0,
+            boiling_temperature_K: 2100.0,
+            condensation_coefficient: 0.5,
+            atomic_mass_u: 23.0,
+            heat_of_ablation_J_kg: 3.5e6,
+            emissivity: 1.0,
+        }
+    }
+}
+
+/// The grain-mass distribution of the aggregate builder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MassDistribution {
+    /// f(m) ∝ m^-s on [m_l, m_u], Eq. 7.
+    PowerLaw,
+    /// Normal with mean and standard deviation, truncated to [m_l, m_u] (Sect. 6.4).
+    Gaussian,
+    /// Every grain has `constant_grain_mass_kg` (Sect. 6.4).
+    Constant,
+}
+
+/// `[aggregate]`: the meteoroid and its building procedure, Sects. 2.2, 2.3 and 4.1.3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Aggregate {
+    /// m_Met, meteoroid mass (kg). Default 1.35e-5, Sect. 4.1.3.
+    pub mass_kg: f64,
+    /// p, porosity by the convex-hull definition (–), in [0, 1). Default 0.90, Sect. 4.1.3.
+    pub porosity: f64,
+    /// Grain-mass distribution: "power-law" (Eq. 7, default), "gaussian" or "constant" (Sect. 6.4).
+    pub mass_distribution: MassDistribution,
+    /// m_l, lower grain mass (kg). Default 2.8e-10, Sect. 4.1.3.
+    pub grain_mass_min_kg: f64,
+    /// m_u, upper grain mass (kg). Default 5.5e-10, Sect. 4.1.3.
+    pub grain_mass_max_kg: f64,
+    /// s, power-law index of Eq. 7 (–). Default 2.5, Sect. 4.1.3.
+    pub power_law_index: f64,
+    /// Mean grain mass of the "gaussian" distribution (kg). Default 4.15e-10 (middle of [m_l, m_u]).
+    pub gaussian_mean_kg: f64,
+    /// Standard deviation of the "gaussian" distribution before truncation (kg). Default 0.5e-10.
+    pub gaussian_sd_kg: f64,
+    /// Grain mass of the "constant" distribution (kg). Default 4.15e-10.
+    pub constant_grain_mass_kg: f64,
+    /// Seed of the builder's random numbers. Default 1.
+    pub seed: u64,
+    /// Accepted |porosity − target| of the finished aggregate (–). Default 0.002.
+    pub porosity_tolerance: f64,
+    /// Most full builds the radius calibration may use (see docs/model.md). Default 8.
+    pub max_builds: u32,
+    /// Width and height of the PNG picture of the aggregate (px). Default 800.
+    pub picture_size_px: u32,
+}
+
+impl Default for Aggregate {
+    fn default() -> Self {
+        Aggregate {
+            mass_kg: 1.35e-5,
+            porosity: 0.90,
+            mass_distribution: MassDistribution::PowerLaw,
+            grain_mass_min_kg: 2.8e-10,
+            grain_mass_max_kg: 5.5e-10,
+            power_law_index: 2.5,
+            gaussian_mean_kg: 4.15e-10,
+            gaussian_sd_kg: 0.5e-10,
+            constant_grain_mass_kg: 4.15e-10,
+            seed: 1,
+            porosity_tolerance: 0.002,
+            max_builds: 8,
+            picture_size_px: 800,
+        }
+    }
+}
+
+/// `[atmosphere]`: NRLMSISE-00 inputs (Sect. 3.1.2). Defaults: the 2005 October 8
+/// Draconid outburst (peak near 16:05 UT, Ondřejov, 49.91° N, 14.78° E) with
+/// quiet-Sun indices; see docs/model.md.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Atmosphere {
+    /// UTC date and time, RFC 3339 (e.g. "2005-10-08T16:05:00Z").
+    pub date_utc: String,
+    /// Geodetic latitude (deg), in [−90, 90]. Default 49.91 (Ondřejov).
+    pub latitude_deg: f64,
+    /// Longitude (deg east), in [−180, 360]. Default 14.78 (Ondřejov).
+    pub longitude_deg: f64,
+    /// Daily F10.7 solar flux of the previous day (sfu). Default 80.
+    pub f107: f64,
+    /// 81-day average F10.7 (sfu). Default 80.
+    pub f107a: f64,
+    /// Daily geomagnetic Ap index (–). Default 4.
+    pub ap: f64,
+}
+
+impl Default for Atmosphere {
+    fn default() -> Self {
+        Atmosphere {
+            date_utc: "2005-10-08T16:05:00Z".into(),
+            latitude_deg: 49.91,
+            longitude_deg: 14.78,
+            f107: 80.0,
+            f107a: 80.0,
+            ap: 4.0,
+        }
+    }
+}
+
+/// Earth model of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EarthModel {
+    /// Height above a spherical Earth of radius `earth_radius_m`.
+    Spherical,
+    /// The paper's flat Earth-fixed frame (Sect. 3.4.1).
+    Flat,
+}
+
+/// `[trajectory]`: initial conditions, Sects. 3.4 and 4.2.1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Trajectory {
+    /// h_0, initial height (m). Default 200e3, Sect. 4.2.1.
+    pub initial_height_m: f64,
+    /// v_0, initial speed (m s⁻¹). Default 23730, Sect. 4.2.1.
+    pub initial_speed_m_s: f64,
+    /// cos(z_R), cosine of the radiant zenith distance (–), in (0, 1]. Default 0.55, Sect. 4.2.1.
+    pub cos_zenith: f64,
+    /// "spherical" (default) or "flat" (the paper's frame).
+    pub earth: EarthModel,
+    /// Mean Earth radius (m). Default 6.371e6.
+    pub earth_radius_m: f64,
+    /// Gravitational acceleration at the surface (m s⁻²). Default 9.80665.
+    pub surface_gravity_m_s2: f64,
+}
+
+impl Default for Trajectory {
+    fn default() -> Self {
+        Trajectory {
+            initial_height_m: 200e3,
+            initial_speed_m_s: 23.73e3,
+            cos_zenith: 0.55,
+            earth: EarthModel::Spherical,
+            earth_radius_m: 6.371e6,
+            surface_gravity_m_s2: 9.80665,
+        }
+    }
+}
+
+/// `[flow]`: aerodynamic loads, Sects. 3.1, 4.2.2 and 5.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Flow {
+    /// Γ, drag coefficient of a free grain, Eq. 30 (–). Default 1, Sect. 5.
+    pub drag_coefficient: f64,
+    /// Λ, heat-transfer coefficient of a free grain, Eq. 31 (–). Default 1, Sect. 5.
+    pub heat_transfer_coefficient: f64,
+    /// L, edge of the cubic simulation domain (m). Default 0.1, Sect. 4.2.2.
+    pub domain_size_m: f64,
+    /// d, distance of the meteoroid from the domain's front face (m). Default 1e-3, Sect. 4.2.2.
+    pub front_distance_m: f64,
+    /// Simulated molecules of a stationary flow solution (–). Default 2e6, Sect. 4.2.2.
+    pub molecules: u64,
+    /// Seed of the flow solver's random numbers. Default 2.
+    pub seed: u64,
+}
+
+impl Default for Flow {
+    fn default() -> Self {
+        Flow {
+            drag_coefficient: 1.0,
+            heat_transfer_coefficient: 1.0,
+            domain_size_m: 0.1,
+            front_distance_m: 1e-3,
+            molecules: 2_000_000,
+            seed: 2,
+        }
+    }
+}
+
+/// `[radiation]`: view factors and the environment, Sect. 2.4.2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Radiation {
+    /// Monte Carlo rays per grain for the view factors (–). Default 1e5, Sect. 2.4.2.
+    pub rays_per_grain: u64,
+    /// E_0, solar constant (W m⁻²) of Eq. 12. Default 1362.
+    pub solar_constant_W_m2: f64,
+    /// Seed of the view-factor rays. Default 3.
+    pub seed: u64,
+}
+
+impl Default for Radiation {
+    fn default() -> Self {
+        Radiation { rays_per_grain: 100_000, solar_constant_W_m2: 1362.0, seed: 3 }
+    }
+}
+
+/// `[dem]`: contact dynamics, Sects. 3.2 and 4.2.3.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Dem {
+    /// dt_DEM, time step (s). Default 1e-9, Sect. 4.2.3.
+    pub time_step_s: f64,
+    /// A (called D in Eq. 25), viscoelastic dissipation constant (s). Default 3e-7, Sect. 4.2.3.
+    pub dissipation_s: f64,
+    /// η_tang, tangential damping constant (kg s⁻¹). Default 2.5e-2, Sect. 4.2.3.
+    pub tangential_damping_kg_s: f64,
+    /// Factor c of η_roll = η_twist = c r³ η_tang (–). Default 0.4, Sect. 4.2.3.
+    pub roll_twist_damping_factor: f64,
+}
+
+impl Default for Dem {
+    fn default() -> Self {
+        Dem { time_step_s: 1e-9, dissipation_s: 3e-7, tangential_damping_kg_s: 2.5e-2, roll_twist_damping_factor: 0.4 }
+    }
+}
+
+/// `[thermal]`: heat balance of the grains, Sects. 2.4–2.5.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Thermal {
+    /// Initial grain temperature (K). Default: T_env of Eq. 12 (278.6 K for ε = 1, E_0 = 1362 W m⁻²).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_temperature_K: Option<f64>,
+}
+
+impl Default for Thermal {
+    fn default() -> Self {
+        Thermal { initial_temperature_K: None }
+    }
+}
+
+/// `[coupling]`: termination conditions of a transient, Sects. 3.3 and 4.2.4.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Coupling {
+    /// Standard deviation of the grain displacements that asks for a new flow solution (m). Default 50e-6.
+    pub displacement_std_threshold_m: f64,
+    /// Relative change of the atmospheric density that asks for a new flow solution (–). Default 0.05.
+    pub density_change: f64,
+    /// Relative change of the meteoroid speed that asks for a new flow solution (–). Default 0.05.
+    pub speed_change: f64,
+}
+
+impl Default for Coupling {
+    fn default() -> Self {
+        Coupling { displacement_std_threshold_m: 50e-6, density_change: 0.05, speed_change: 0.05 }
+    }
+}

@@ -1,0 +1,160 @@
+//! One `validate()` for the whole config: each rule names the key, the value
+//! and the allowed range.
+
+use super::{Config, MassDistribution};
+use crate::error::{Error, Result};
+
+fn positive(key: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(Error::value(key, v, "must be a finite number > 0")) }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(Error::value(key, v, "must be a finite number >= 0")) }
+}
+
+fn within(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> Result<()> {
+    let ok_lo = if lo_open { v > lo } else { v >= lo };
+    let ok_hi = if hi_open { v < hi } else { v <= hi };
+    if v.is_finite() && ok_lo && ok_hi {
+        Ok(())
+    } else {
+        let range = format!(
+            "must lie in {}{lo}, {hi}{}",
+            if lo_open { "(" } else { "[" },
+            if hi_open { ")" } else { "]" }
+        );
+        Err(Error::value(key, v, &range))
+    }
+}
+
+impl Config {
+    /// Rejects physically impossible values with a message naming the key.
+    pub fn validate(&self) -> Result<()> {
+        let m = &self.material;
+        positive("material.grain_density_kg_m3", m.grain_density_kg_m3)?;
+        positive("material.youngs_modulus_Pa", m.youngs_modulus_Pa)?;
+        within("material.poisson_ratio", m.poisson_ratio, -1.0, 0.5, true, true)?;
+        positive("material.surface_energy_J_m2", m.surface_energy_J_m2)?;
+        non_negative("material.critical_rolling_displacement_m", m.critical_rolling_displacement_m)?;
+        positive("material.specific_heat_J_kg_K", m.specific_heat_J_kg_K)?;
+        non_negative("material.conductivity_W_m_K", m.conductivity_W_m_K)?;
+        positive("material.boiling_temperature_K", m.boiling_temperature_K)?;
+        within("material.condensation_coefficient", m.condensation_coefficient, 0.0, 1.0, false, false)?;
+        positive("material.atomic_mass_u", m.atomic_mass_u)?;
+        positive("material.heat_of_ablation_J_kg", m.heat_of_ablation_J_kg)?;
+        within("material.emissivity", m.emissivity, 0.0, 1.0, true, false)?;
+
+        let a = &self.aggregate;
+        positive("aggregate.mass_kg", a.mass_kg)?;
+        within("aggregate.porosity", a.porosity, 0.0, 1.0, false, true)?;
+        positive("aggregate.grain_mass_min_kg", a.grain_mass_min_kg)?;
+        positive("aggregate.grain_mass_max_kg", a.grain_mass_max_kg)?;
+        if a.grain_mass_min_kg >= a.grain_mass_max_kg {
+            return Err(Error::value(
+                "aggregate.grain_mass_min_kg",
+                a.grain_mass_min_kg,
+                &format!("must be < aggregate.grain_mass_max_kg = {}", a.grain_mass_max_kg),
+            ));
+        }
+        // With 0 < m_l < m_u every finite s gives a normalisable f(m) = m^-s; only
+        // a non-finite index (or one so large that m^(1-s) overflows) has none.
+        let s = a.power_law_index;
+        let norm = crate::aggregate::mass::power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, s);
+        if !s.is_finite() || !norm.is_finite() || norm <= 0.0 {
+            return Err(Error::value(
+                "aggregate.power_law_index",
+                s,
+                "must be finite and give a normalisable m^-s on [grain_mass_min_kg, grain_mass_max_kg] \
+                 (|s| up to about 30 for these masses)",
+            ));
+        }
+        match a.mass_distribution {
+            MassDistribution::Gaussian => {
+                positive("aggregate.gaussian_sd_kg", a.gaussian_sd_kg)?;
+                within(
+                    "aggregate.gaussian_mean_kg",
+                    a.gaussian_mean_kg,
+                    a.grain_mass_min_kg - 3.0 * a.gaussian_sd_kg,
+                    a.grain_mass_max_kg + 3.0 * a.gaussian_sd_kg,
+                    false,
+                    false,
+                )?;
+            }
+            MassDistribution::Constant => positive("aggregate.constant_grain_mass_kg", a.constant_grain_mass_kg)?,
+            MassDistribution::PowerLaw => {}
+        }
+        if a.mass_kg < a.grain_mass_max_kg.max(a.constant_grain_mass_kg) {
+            return Err(Error::value(
+                "aggregate.mass_kg",
+                a.mass_kg,
+                "must be at least one grain mass (aggregate.grain_mass_max_kg)",
+            ));
+        }
+        within("aggregate.porosity_tolerance", a.porosity_tolerance, 0.0, 0.1, true, false)?;
+        if a.max_builds == 0 {
+            return Err(Error::value("aggregate.max_builds", a.max_builds, "must be >= 1"));
+        }
+        if !(16..=8192).contains(&a.picture_size_px) {
+            return Err(Error::value("aggregate.picture_size_px", a.picture_size_px, "must lie in [16, 8192]"));
+        }
+
+        let at = &self.atmosphere;
+        if crate::time::parse_utc(&at.date_utc).is_none() {
+            return Err(Error::value(
+                "atmosphere.date_utc",
+                format!("\"{}\"", at.date_utc),
+                "must be an RFC 3339 UTC time such as \"2005-10-08T16:05:00Z\"",
+            ));
+        }
+        within("atmosphere.latitude_deg", at.latitude_deg, -90.0, 90.0, false, false)?;
+        within("atmosphere.longitude_deg", at.longitude_deg, -180.0, 360.0, false, false)?;
+        positive("atmosphere.f107", at.f107)?;
+        positive("atmosphere.f107a", at.f107a)?;
+        within("atmosphere.ap", at.ap, 0.0, 400.0, false, false)?;
+
+        let t = &self.trajectory;
+        positive("trajectory.initial_height_m", t.initial_height_m)?;
+        positive("trajectory.initial_speed_m_s", t.initial_speed_m_s)?;
+        within("trajectory.cos_zenith", t.cos_zenith, 0.0, 1.0, true, false)?;
+        positive("trajectory.earth_radius_m", t.earth_radius_m)?;
+        non_negative("trajectory.surface_gravity_m_s2", t.surface_gravity_m_s2)?;
+
+        let f = &self.flow;
+        positive("flow.drag_coefficient", f.drag_coefficient)?;
+        non_negative("flow.heat_transfer_coefficient", f.heat_transfer_coefficient)?;
+        positive("flow.domain_size_m", f.domain_size_m)?;
+        positive("flow.front_distance_m", f.front_distance_m)?;
+        if f.front_distance_m >= f.domain_size_m {
+            return Err(Error::value(
+                "flow.front_distance_m",
+                f.front_distance_m,
+                &format!("must be < flow.domain_size_m = {}", f.domain_size_m),
+            ));
+        }
+        if f.molecules == 0 {
+            return Err(Error::value("flow.molecules", 0, "must be >= 1"));
+        }
+
+        let r = &self.radiation;
+        if r.rays_per_grain == 0 {
+            return Err(Error::value("radiation.rays_per_grain", 0, "must be >= 1"));
+        }
+        non_negative("radiation.solar_constant_W_m2", r.solar_constant_W_m2)?;
+
+        let d = &self.dem;
+        positive("dem.time_step_s", d.time_step_s)?;
+        non_negative("dem.dissipation_s", d.dissipation_s)?;
+        non_negative("dem.tangential_damping_kg_s", d.tangential_damping_kg_s)?;
+        non_negative("dem.roll_twist_damping_factor", d.roll_twist_damping_factor)?;
+
+        if let Some(t0) = self.thermal.initial_temperature_K {
+            positive("thermal.initial_temperature_K", t0)?;
+        }
+
+        let c = &self.coupling;
+        positive("coupling.displacement_std_threshold_m", c.displacement_std_threshold_m)?;
+        positive("coupling.density_change", c.density_change)?;
+        positive("coupling.speed_change", c.speed_change)?;
+        Ok(())
+    }
+}

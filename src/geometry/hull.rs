@@ -1,0 +1,178 @@
+//! Convex hulls (qhull) and the convex hull of a union of spheres, which defines
+//! the porosity of an aggregate (Sect. 2.3).
+
+use std::f64::consts::PI;
+
+/// Volume of the convex hull of a point set (m³). `None` if the points span no volume.
+pub fn hull_volume(points: &[[f64; 3]]) -> Option<f64> {
+    hull_with_facets(points).map(|h| h.volume)
+}
+
+/// A convex hull: its volume and its facet planes (outward unit normal n,
+/// offset o, with n·x + o ≤ 0 inside).
+pub struct Hull {
+    pub volume: f64,
+    pub planes: Vec<([f64; 3], f64)>,
+}
+
+/// Convex hull with volume and facet planes.
+pub fn hull_with_facets(points: &[[f64; 3]]) -> Option<Hull> {
+    if points.len() < 4 {
+        return None;
+    }
+    let qh = qhull::Qh::builder()
+        .compute(true)
+        .triangulate(true)
+        .build_from_iter(points.iter().map(|p| p.to_vec()))
+        .ok()?;
+    let n = points.len() as f64;
+    let mut c = [0.0; 3];
+    for p in points {
+        for k in 0..3 {
+            c[k] += p[k] / n;
+        }
+    }
+    let mut volume = 0.0;
+    let mut planes = Vec::new();
+    for f in qh.facets() {
+        let verts = f.vertices()?;
+        let vs: Vec<&[f64]> = verts.iter().filter_map(|v| v.point()).collect();
+        if vs.len() != 3 {
+            continue;
+        }
+        let a = [vs[0][0] - c[0], vs[0][1] - c[1], vs[0][2] - c[2]];
+        let b = [vs[1][0] - c[0], vs[1][1] - c[1], vs[1][2] - c[2]];
+        let d = [vs[2][0] - c[0], vs[2][1] - c[1], vs[2][2] - c[2]];
+        let det = a[0] * (b[1] * d[2] - b[2] * d[1]) - a[1] * (b[0] * d[2] - b[2] * d[0])
+            + a[2] * (b[0] * d[1] - b[1] * d[0]);
+        volume += det.abs() / 6.0;
+        if let Some(nrm) = f.normal() {
+            planes.push(([nrm[0], nrm[1], nrm[2]], f.offset()));
+        }
+    }
+    (volume > 0.0).then_some(Hull { volume, planes })
+}
+
+/// `n` nearly uniform unit vectors (Fibonacci lattice).
+pub fn fibonacci_directions(n: usize) -> Vec<[f64; 3]> {
+    let golden = PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64;
+            [r * phi.cos(), r * phi.sin(), z]
+        })
+        .collect()
+}
+
+/// Volume of the convex hull of a union of spheres (m³).
+///
+/// Each sphere is represented by `directions` points on its surface; the hull
+/// of those points is inscribed in the true hull, with a relative volume error
+/// of about 3 (r/R) (1 − cos α) for grains of radius r on a hull of radius R,
+/// α the largest angular gap of the directions (≈ 1e-4 for 100 directions and
+/// the Draconid aggregate). Only spheres that can touch the hull are sampled:
+/// a sphere whose centre lies deeper than the inscribed radius of the hull of
+/// the centres, less (r_max − r_min), cannot (docs/model.md).
+pub fn sphere_union_hull_volume(centres: &[[f64; 3]], radii: &[f64], directions: usize) -> Option<f64> {
+    let dirs = fibonacci_directions(directions);
+    let n = centres.len();
+    if n == 0 {
+        return None;
+    }
+    let r_min = radii.iter().cloned().fold(f64::INFINITY, f64::min);
+    let mut candidates: Vec<usize> = (0..n).collect();
+    if n >= 64 {
+        if let Some(h) = hull_with_facets(centres) {
+            let mut c = [0.0; 3];
+            for p in centres {
+                for k in 0..3 {
+                    c[k] += p[k] / n as f64;
+                }
+            }
+            // inscribed radius of the centre hull about the centroid
+            let r_in = h
+                .planes
+                .iter()
+                .map(|(nrm, o)| -(nrm[0] * c[0] + nrm[1] * c[1] + nrm[2] * c[2] + o))
+                .fold(f64::INFINITY, f64::min);
+            if r_in.is_finite() && r_in > 0.0 {
+                candidates.retain(|&i| {
+                    let d = ((centres[i][0] - c[0]).powi(2)
+                        + (centres[i][1] - c[1]).powi(2)
+                        + (centres[i][2] - c[2]).powi(2))
+                    .sqrt();
+                    d + radii[i] >= r_in + r_min
+                });
+            }
+        }
+    }
+    let mut pts = Vec::with_capacity(candidates.len() * dirs.len());
+    for &i in &candidates {
+        for u in &dirs {
+            pts.push([
+                centres[i][0] + radii[i] * u[0],
+                centres[i][1] + radii[i] * u[1],
+                centres[i][2] + radii[i] * u[2],
+            ]);
+        }
+    }
+    hull_volume(&pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_cube_volume() {
+        let mut pts = vec![];
+        for x in [0.0, 1.0] {
+            for y in [0.0, 1.0] {
+                for z in [0.0, 1.0] {
+                    pts.push([x, y, z]);
+                }
+            }
+        }
+        pts.push([0.5, 0.5, 0.5]);
+        pts.push([0.5, 0.5, 1.0]); // on a face
+        assert!((hull_volume(&pts).unwrap() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn single_sphere_hull_approaches_sphere_volume() {
+        let v = sphere_union_hull_volume(&[[0.0; 3]], &[1.0], 2000).unwrap();
+        let exact = 4.0 / 3.0 * PI;
+        assert!(v < exact && (exact - v) / exact < 5e-3, "{v}");
+    }
+
+    #[test]
+    fn two_spheres_hull_is_a_capsule() {
+        // hull of two unit spheres 2 apart: cylinder (π·1²·2) + sphere (4π/3)
+        let v = sphere_union_hull_volume(&[[0.0; 3], [2.0, 0.0, 0.0]], &[1.0, 1.0], 4000).unwrap();
+        let exact = 2.0 * PI + 4.0 / 3.0 * PI;
+        assert!((exact - v) / exact < 5e-3, "{v} vs {exact}");
+    }
+
+    #[test]
+    fn candidate_filter_does_not_change_the_volume() {
+        // 300 spheres filling a ball: filtered and unfiltered hulls agree
+        let dirs = fibonacci_directions(300);
+        let centres: Vec<[f64; 3]> =
+            dirs.iter().enumerate().map(|(i, d)| {
+                let s = ((i % 7) as f64 + 1.0) / 7.0;
+                [d[0] * s, d[1] * s, d[2] * s]
+            }).collect();
+        let radii: Vec<f64> = (0..300).map(|i| 0.05 + 0.01 * (i % 3) as f64).collect();
+        let filtered = sphere_union_hull_volume(&centres, &radii, 50).unwrap();
+        let mut pts = vec![];
+        for (c, r) in centres.iter().zip(&radii) {
+            for u in fibonacci_directions(50) {
+                pts.push([c[0] + r * u[0], c[1] + r * u[1], c[2] + r * u[2]]);
+            }
+        }
+        let full = hull_volume(&pts).unwrap();
+        assert!((filtered - full).abs() < 1e-12 * full, "{filtered} vs {full}");
+    }
+}

@@ -1,0 +1,24 @@
+//! dustball: atmospheric entry of cometary dustball meteoroids, after
+//! Hulfeld, Küchlin & Jenny (2021, A&A), "Three dimensional atmospheric entry
+//! simulation of a high altitude cometary dustball meteoroid".
+//!
+//! SI units everywhere inside; each config key and Parquet column carries its
+//! unit in its name. The folders mirror the physics of the paper.
+
+// Units stay in identifiers (heat_of_ablation_J_kg, temperature_K), as in the artifacts.
+#![allow(non_snake_case)]
+
+pub mod aggregate;
+pub mod cli;
+pub mod config;
+pub mod constants;
+pub mod dem;
+pub mod error;
+pub mod geometry;
+pub mod io;
+pub mod plot;
+pub mod thermal;
+pub mod time;
+
+pub use config::Config;
+pub use error::{Error, Result};

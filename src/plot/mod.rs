@@ -1,0 +1,4 @@
+//! Pictures. Meteor units (km, km/s, magnitudes, µm) appear only here.
+
+pub mod aggregate;
+pub mod raster;
