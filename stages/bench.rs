@@ -24,19 +24,39 @@ enum What {
         #[arg(long, default_value_t = 1)]
         repeat: usize,
     },
+    /// Why the sampling radius is calibrated: porosity of one build with r_s = r_Met
+    /// (Eq. 9), and the hull of the centres against the hull of the grains.
+    PorosityDefinitions,
 }
 
 fn main() {
     let args = Args::parse();
     let cfg = exit_on_error(args.common.load());
     match args.what {
+        What::PorosityDefinitions => {
+            use dustball::aggregate::mass::meteoroid_radius;
+            use dustball::geometry::hull::{hull_volume, sphere_union_hull_volume};
+            let a = &cfg.aggregate;
+            let r_met = meteoroid_radius(a.mass_kg, cfg.material.grain_density_kg_m3, a.porosity);
+            let agg = exit_on_error(dustball::aggregate::build_once(&cfg, r_met, &|_| {}));
+            let solid: f64 = agg.mass.iter().sum::<f64>() / cfg.material.grain_density_kg_m3;
+            let v_centres = hull_volume(&agg.position).unwrap_or(0.0);
+            let v_grains = sphere_union_hull_volume(&agg.position, &agg.radius, 100).unwrap_or(0.0);
+            println!("r_Met (Eq. 9) = {r_met:.4e} m, {} grains", agg.len());
+            println!("porosity with r_s = r_Met, hull of the grains: {:.4}", 1.0 - solid / v_grains);
+            println!("porosity with r_s = r_Met, hull of the centres: {:.4}", 1.0 - solid / v_centres);
+            println!("hull of centres / hull of grains: {:.4}", v_centres / v_grains);
+        }
         What::Aggregate { grains, repeat } => {
-            let m_grain_mean = 4.1e-10; // about the mean of the draconid96 power law
+            let a = &cfg.aggregate;
+            // mean grain mass of Eq. 7: ∫ m·m^-s dm / ∫ m^-s dm
+            let m_grain_mean = dustball::aggregate::mass::power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index - 1.0)
+                / dustball::aggregate::mass::power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index);
             println!("| target grains | grains | builds | porosity | wall time (s) | time per grain per build (µs) |");
             println!("|---|---|---|---|---|---|");
             for n in grains {
                 let mut c = cfg.clone();
-                c.aggregate.mass_kg = n as f64 * m_grain_mean * c.aggregate.mass_kg / 1.35e-5 / (c.aggregate.mass_kg / 1.35e-5);
+                c.aggregate.mass_kg = n as f64 * m_grain_mean;
                 let mut best = f64::INFINITY;
                 let mut last = None;
                 for _ in 0..repeat {

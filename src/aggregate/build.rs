@@ -71,9 +71,8 @@ pub fn build(cfg: &Config, progress: Progress) -> Result<Aggregate> {
     let a = &cfg.aggregate;
     let rho = cfg.material.grain_density_kg_m3;
     let r_met = meteoroid_radius(a.mass_kg, rho, a.porosity);
-    let r_mean = grain_radius(0.5 * (a.grain_mass_min_kg + a.grain_mass_max_kg), rho);
-    // first guess: grains protrude by about a grain radius beyond the sampled ball
-    let mut r_s = (r_met - r_mean).max(0.5 * r_met);
+    // first guess: the ball of Eq. 9 (measured: porosity 0.8975 for draconid96)
+    let mut r_s = r_met;
     let mut best: Option<Aggregate> = None;
     for b in 1..=a.max_builds {
         let mut agg = build_once(cfg, r_s, &|n| progress(b, n))?;

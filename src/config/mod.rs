@@ -189,9 +189,15 @@ fn apply_set(table: &mut toml::Table, set: &str) -> Result<()> {
 
 /// Turns serde's message into one that names the full key.
 fn explain_serde(path: &str, inner: &str) -> String {
+    // toml appends "\nin `section`"; the path already says where
+    let inner = inner.lines().next().unwrap_or("").trim();
     if let Some(rest) = inner.strip_prefix("unknown field `") {
         let field = rest.split('`').next().unwrap_or("");
-        let key = if path == "." || path.is_empty() { field.to_string() } else { format!("{path}.{field}") };
+        let key = if path == "." || path.is_empty() || path == field || path.ends_with(&format!(".{field}")) {
+            if path == "." || path.is_empty() { field.to_string() } else { path.to_string() }
+        } else {
+            format!("{path}.{field}")
+        };
         let allowed = rest.split_once("expected ").map(|x| x.1).unwrap_or("");
         return format!("unknown config key `{key}`; allowed here: {allowed}");
     }

@@ -4,12 +4,21 @@
 use super::{Config, MassDistribution};
 use crate::error::{Error, Result};
 
+/// A number as a person writes it: 5.5e-10, 0.9, 54000000000 → 5.4e10.
+pub fn num(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 fn positive(key: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(Error::value(key, v, "must be a finite number > 0")) }
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(Error::value(key, num(v), "must be a finite number > 0")) }
 }
 
 fn non_negative(key: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(Error::value(key, v, "must be a finite number >= 0")) }
+    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(Error::value(key, num(v), "must be a finite number >= 0")) }
 }
 
 fn within(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> Result<()> {
@@ -19,11 +28,13 @@ fn within(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> 
         Ok(())
     } else {
         let range = format!(
-            "must lie in {}{lo}, {hi}{}",
+            "must lie in {}{}, {}{}",
             if lo_open { "(" } else { "[" },
+            num(lo),
+            num(hi),
             if hi_open { ")" } else { "]" }
         );
-        Err(Error::value(key, v, &range))
+        Err(Error::value(key, num(v), &range))
     }
 }
 
@@ -52,8 +63,8 @@ impl Config {
         if a.grain_mass_min_kg >= a.grain_mass_max_kg {
             return Err(Error::value(
                 "aggregate.grain_mass_min_kg",
-                a.grain_mass_min_kg,
-                &format!("must be < aggregate.grain_mass_max_kg = {}", a.grain_mass_max_kg),
+                num(a.grain_mass_min_kg),
+                &format!("must be < aggregate.grain_mass_max_kg = {}", num(a.grain_mass_max_kg)),
             ));
         }
         // With 0 < m_l < m_u every finite s gives a normalisable f(m) = m^-s; only
@@ -63,7 +74,7 @@ impl Config {
         if !s.is_finite() || !norm.is_finite() || norm <= 0.0 {
             return Err(Error::value(
                 "aggregate.power_law_index",
-                s,
+                num(s),
                 "must be finite and give a normalisable m^-s on [grain_mass_min_kg, grain_mass_max_kg] \
                  (|s| up to about 30 for these masses)",
             ));
@@ -86,7 +97,7 @@ impl Config {
         if a.mass_kg < a.grain_mass_max_kg.max(a.constant_grain_mass_kg) {
             return Err(Error::value(
                 "aggregate.mass_kg",
-                a.mass_kg,
+                num(a.mass_kg),
                 "must be at least one grain mass (aggregate.grain_mass_max_kg)",
             ));
         }
@@ -127,8 +138,8 @@ impl Config {
         if f.front_distance_m >= f.domain_size_m {
             return Err(Error::value(
                 "flow.front_distance_m",
-                f.front_distance_m,
-                &format!("must be < flow.domain_size_m = {}", f.domain_size_m),
+                num(f.front_distance_m),
+                &format!("must be < flow.domain_size_m = {}", num(f.domain_size_m)),
             ));
         }
         if f.molecules == 0 {
