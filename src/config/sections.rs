@@ -264,7 +264,7 @@ impl Default for Dem {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Thermal {
-    /// Initial grain temperature (K). Default: T_env of Eq. 12 (278.6 K for ε = 1, E_0 = 1362 W m⁻²).
+    /// Initial grain temperature (K). Default: T_env of Eq. 12 (278.4 K for ε = 1, E_0 = 1362 W m⁻²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_temperature_K: Option<f64>,
 }

@@ -19,6 +19,6 @@ mod tests {
         let absorbed = 1362.0;
         let emitted = 4.0 * 0.8 * STEFAN_BOLTZMANN * t.powi(4);
         assert!((absorbed - emitted).abs() < 1e-9 * absorbed);
-        assert!((environment_temperature(1362.0, 1.0) - 278.6).abs() < 0.1);
+        assert!((environment_temperature(1362.0, 1.0) - 278.4).abs() < 0.1);
     }
 }
