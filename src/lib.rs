@@ -8,17 +8,23 @@
 // Units stay in identifiers (heat_of_ablation_J_kg, temperature_K), as in the artifacts.
 #![allow(non_snake_case)]
 
+pub mod ablation;
 pub mod aggregate;
+pub mod atmosphere;
 pub mod cli;
 pub mod config;
 pub mod constants;
 pub mod dem;
+pub mod entry;
 pub mod error;
+pub mod fit;
 pub mod geometry;
 pub mod io;
 pub mod plot;
+pub mod products;
 pub mod thermal;
 pub mod time;
+pub mod trajectory;
 
 pub use config::Config;
 pub use error::{Error, Result};

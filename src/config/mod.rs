@@ -27,11 +27,15 @@ pub struct Config {
     pub dem: Dem,
     pub thermal: Thermal,
     pub coupling: Coupling,
+    pub entry: Entry,
+    pub ablation: Ablation,
+    pub products: Products,
+    pub fit: Fit,
 }
 
 /// Names of the sections, in file order.
 pub const SECTIONS: &[&str] =
-    &["material", "aggregate", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling"];
+    &["material", "aggregate", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling", "entry", "ablation", "products", "fit"];
 
 /// Where a config comes from: a base file, an optional scene and `--set` overrides.
 #[derive(Debug, Clone, Default)]

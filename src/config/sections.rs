@@ -118,8 +118,8 @@ impl Default for Aggregate {
 }
 
 /// `[atmosphere]`: NRLMSISE-00 inputs (Sect. 3.1.2). Defaults: the 2005 October 8
-/// Draconid outburst (peak near 16:05 UT, Ondřejov, 49.91° N, 14.78° E) with
-/// quiet-Sun indices; see docs/model.md.
+/// Draconid outburst (16:05 UT, Ondřejov, 49.91° N, 14.78° E) with that day's
+/// measured indices (GFZ record); see docs/model.md.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Atmosphere {
@@ -129,11 +129,11 @@ pub struct Atmosphere {
     pub latitude_deg: f64,
     /// Longitude (deg east), in [−180, 360]. Default 14.78 (Ondřejov).
     pub longitude_deg: f64,
-    /// Daily F10.7 solar flux of the previous day (sfu). Default 80.
+    /// Daily F10.7 solar flux of the previous day (sfu). Default 78.8 (2005-10-07).
     pub f107: f64,
-    /// 81-day average F10.7 (sfu). Default 80.
+    /// 81-day average F10.7 centred on the day (sfu). Default 94.2.
     pub f107a: f64,
-    /// Daily geomagnetic Ap index (–). Default 4.
+    /// Daily geomagnetic Ap index (–). Default 26 (2005-10-08).
     pub ap: f64,
 }
 
@@ -143,9 +143,9 @@ impl Default for Atmosphere {
             date_utc: "2005-10-08T16:05:00Z".into(),
             latitude_deg: 49.91,
             longitude_deg: 14.78,
-            f107: 80.0,
-            f107a: 80.0,
-            ap: 4.0,
+            f107: 78.8,
+            f107a: 94.2,
+            ap: 26.0,
         }
     }
 }
@@ -290,5 +290,138 @@ pub struct Coupling {
 impl Default for Coupling {
     fn default() -> Self {
         Coupling { displacement_std_threshold_m: 50e-6, density_change: 0.05, speed_change: 0.05 }
+    }
+}
+
+/// How the meteoroid breaks up in the entry stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EntryMode {
+    /// Every grain released at `breakup_height_m` with the meteoroid's
+    /// undecelerated velocity and the initial temperature (the cheap model).
+    InstantBreakup,
+}
+
+/// `[entry]`: stage 2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Entry {
+    /// "instant-breakup" (the coupled DEM–flow entry is not implemented yet).
+    pub mode: EntryMode,
+    /// Height of the instant break-up (m). Default 120e3, where the paper's meteoroid had disintegrated (Sect. 4.3.4).
+    pub breakup_height_m: f64,
+}
+
+impl Default for Entry {
+    fn default() -> Self {
+        Entry { mode: EntryMode::InstantBreakup, breakup_height_m: 120e3 }
+    }
+}
+
+/// `[ablation]`: separated grains, Sect. 5.1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Ablation {
+    /// L of the separated grains (J kg⁻¹), in Eqs. 34 and 35. Default: `material.heat_of_ablation_J_kg`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub heat_of_ablation_J_kg: Option<f64>,
+    /// τ, luminous efficiency of Eq. 20 (–). Default 0.01 (docs/model.md).
+    pub luminous_efficiency: f64,
+    /// Relative tolerance of the adaptive integrator (–). Default 1e-4: heights of
+    /// mass loss and peak within 40 m, peak magnitude within 0.005 (docs/benchmarks.md).
+    pub rtol: f64,
+    /// Interval of the output times, common to all grains (s). Default 0.01.
+    pub output_interval_s: f64,
+    /// A grain ends when its mass falls below this fraction of its initial mass (–). Default 1e-4.
+    pub final_mass_fraction: f64,
+    /// A grain ends below this height (m). Default 60e3.
+    pub min_height_m: f64,
+    /// A grain ends after this long since the start of the trajectory (s). Default 60.
+    pub max_time_s: f64,
+    /// A grain ends when drag has slowed it below this speed (m s⁻¹): the heating,
+    /// ∝ v³, is then too weak to ablate it again. Default 3000.
+    pub min_speed_m_s: f64,
+}
+
+impl Default for Ablation {
+    fn default() -> Self {
+        Ablation {
+            heat_of_ablation_J_kg: None,
+            luminous_efficiency: 0.01,
+            rtol: 1e-4,
+            output_interval_s: 0.01,
+            final_mass_fraction: 1e-4,
+            min_height_m: 60e3,
+            max_time_s: 60.0,
+            min_speed_m_s: 3000.0,
+        }
+    }
+}
+
+/// `[products]`: what observers measure, Sects. 2.6 and 5.2–5.6.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Products {
+    /// P0, power of a zero-magnitude meteor (W), M = −2.5 log10(I/P0). Default 1500 (docs/model.md).
+    pub zero_magnitude_power_W: f64,
+    /// Height at which the brightest grain's velocity defines the undecelerated body (m). Default 102e3, Sect. 5.3.
+    pub deceleration_reference_height_m: f64,
+    /// Height bin of the time–height intensity scan (m). Default 100.
+    pub thi_height_bin_m: f64,
+    /// Heights of the leading grain at which the trail is sampled (m). Default 107.5, 97.0, 90.5 km (Fig. 10).
+    pub trail_heights_m: Vec<f64>,
+    /// Distance bin along the trail (m). Default 5.
+    pub trail_bin_m: f64,
+    /// The wake is the distance behind the leading luminous grain holding this fraction of the light (–). Default 0.95.
+    pub wake_light_fraction: f64,
+    /// Width and height of the PNG plots (px). Default 900 × 600.
+    pub plot_width_px: u32,
+    pub plot_height_px: u32,
+}
+
+impl Default for Products {
+    fn default() -> Self {
+        Products {
+            zero_magnitude_power_W: 1500.0,
+            deceleration_reference_height_m: 102e3,
+            thi_height_bin_m: 100.0,
+            trail_heights_m: vec![107.5e3, 97.0e3, 90.5e3],
+            trail_bin_m: 5.0,
+            wake_light_fraction: 0.95,
+            plot_width_px: 900,
+            plot_height_px: 600,
+        }
+    }
+}
+
+/// `[fit]`: fitting L (and τ) to an observed light curve, Sect. 5.2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Fit {
+    /// First guess of L (J kg⁻¹). Default: the ablation stage's L.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub initial_heat_of_ablation_J_kg: Option<f64>,
+    /// Lower bound of L (J kg⁻¹). Default 1e5.
+    pub heat_of_ablation_min_J_kg: f64,
+    /// Upper bound of L (J kg⁻¹). Default 2e8.
+    pub heat_of_ablation_max_J_kg: f64,
+    /// Also fit τ (in closed form: a magnitude offset for each L). Default false.
+    pub fit_luminous_efficiency: bool,
+    /// Stop when the bracket of L is this narrow, relative (–). Default 1e-3.
+    pub relative_tolerance: f64,
+    /// Most ablation runs (–). Default 40.
+    pub max_evaluations: u32,
+}
+
+impl Default for Fit {
+    fn default() -> Self {
+        Fit {
+            initial_heat_of_ablation_J_kg: None,
+            heat_of_ablation_min_J_kg: 1e5,
+            heat_of_ablation_max_J_kg: 2e8,
+            fit_luminous_efficiency: false,
+            relative_tolerance: 1e-3,
+            max_evaluations: 40,
+        }
     }
 }

@@ -166,6 +166,68 @@ impl Config {
         positive("coupling.displacement_std_threshold_m", c.displacement_std_threshold_m)?;
         positive("coupling.density_change", c.density_change)?;
         positive("coupling.speed_change", c.speed_change)?;
+
+        let e = &self.entry;
+        positive("entry.breakup_height_m", e.breakup_height_m)?;
+        if e.breakup_height_m > self.trajectory.initial_height_m {
+            return Err(Error::value(
+                "entry.breakup_height_m",
+                num(e.breakup_height_m),
+                &format!("must not exceed trajectory.initial_height_m = {}", num(self.trajectory.initial_height_m)),
+            ));
+        }
+
+        let ab = &self.ablation;
+        if let Some(l) = ab.heat_of_ablation_J_kg {
+            positive("ablation.heat_of_ablation_J_kg", l)?;
+        }
+        within("ablation.luminous_efficiency", ab.luminous_efficiency, 0.0, 1.0, true, false)?;
+        within("ablation.rtol", ab.rtol, 1e-12, 1e-2, false, false)?;
+        positive("ablation.output_interval_s", ab.output_interval_s)?;
+        within("ablation.final_mass_fraction", ab.final_mass_fraction, 0.0, 1.0, true, true)?;
+        non_negative("ablation.min_height_m", ab.min_height_m)?;
+        positive("ablation.max_time_s", ab.max_time_s)?;
+        non_negative("ablation.min_speed_m_s", ab.min_speed_m_s)?;
+        if ab.max_time_s / ab.output_interval_s > 1e7 {
+            return Err(Error::value(
+                "ablation.output_interval_s",
+                num(ab.output_interval_s),
+                "gives more than 1e7 output times within ablation.max_time_s",
+            ));
+        }
+
+        let p = &self.products;
+        positive("products.zero_magnitude_power_W", p.zero_magnitude_power_W)?;
+        positive("products.deceleration_reference_height_m", p.deceleration_reference_height_m)?;
+        positive("products.thi_height_bin_m", p.thi_height_bin_m)?;
+        positive("products.trail_bin_m", p.trail_bin_m)?;
+        for h in &p.trail_heights_m {
+            positive("products.trail_heights_m", *h)?;
+        }
+        within("products.wake_light_fraction", p.wake_light_fraction, 0.0, 1.0, true, false)?;
+        for (k, v) in [("products.plot_width_px", p.plot_width_px), ("products.plot_height_px", p.plot_height_px)] {
+            if !(100..=8192).contains(&v) {
+                return Err(Error::value(k, v, "must lie in [100, 8192]"));
+            }
+        }
+
+        let f = &self.fit;
+        positive("fit.heat_of_ablation_min_J_kg", f.heat_of_ablation_min_J_kg)?;
+        positive("fit.heat_of_ablation_max_J_kg", f.heat_of_ablation_max_J_kg)?;
+        if f.heat_of_ablation_min_J_kg >= f.heat_of_ablation_max_J_kg {
+            return Err(Error::value(
+                "fit.heat_of_ablation_min_J_kg",
+                num(f.heat_of_ablation_min_J_kg),
+                &format!("must be < fit.heat_of_ablation_max_J_kg = {}", num(f.heat_of_ablation_max_J_kg)),
+            ));
+        }
+        if let Some(l) = f.initial_heat_of_ablation_J_kg {
+            within("fit.initial_heat_of_ablation_J_kg", l, f.heat_of_ablation_min_J_kg, f.heat_of_ablation_max_J_kg, false, false)?;
+        }
+        within("fit.relative_tolerance", f.relative_tolerance, 1e-8, 0.5, false, false)?;
+        if f.max_evaluations < 3 {
+            return Err(Error::value("fit.max_evaluations", f.max_evaluations, "must be >= 3"));
+        }
         Ok(())
     }
 }

@@ -51,5 +51,122 @@ pub const AGGREGATE: TableSchema = TableSchema {
     ],
 };
 
+const EARTH: &str = "Earth-fixed frame (Sect. 3.4.1): origin on the ground below the start point, z up, \
+the trajectory in the x-z plane, motion towards +x";
+
+/// `separated.parquet`: grains handed over to the ablation stage, one row per
+/// grain (written by `dustball-entry`, or by a user).
+pub const SEPARATED: TableSchema = TableSchema {
+    file: "separated.parquet",
+    frame: EARTH,
+    columns: &[
+        col("grain_id", DType::U32, "", "grain index of aggregate.parquet"),
+        col("release_time_s", DType::F64, "s", "time of the hand-over since the start of the trajectory"),
+        col("x_m", DType::F64, "m", "position x (Earth-fixed)"),
+        col("y_m", DType::F64, "m", "position y (Earth-fixed)"),
+        col("z_m", DType::F64, "m", "position z (Earth-fixed, up)"),
+        col("vx_m_s", DType::F64, "m/s", "velocity x"),
+        col("vy_m_s", DType::F64, "m/s", "velocity y"),
+        col("vz_m_s", DType::F64, "m/s", "velocity z"),
+        col("mass_kg", DType::F64, "kg", "grain mass"),
+        col("radius_m", DType::F64, "m", "grain radius"),
+        col("temperature_K", DType::F64, "K", "grain temperature"),
+    ],
+};
+
+/// `tracks.parquet`: every separated grain at the common output times.
+pub const TRACKS: TableSchema = TableSchema {
+    file: "tracks.parquet",
+    frame: EARTH,
+    columns: &[
+        col("grain_id", DType::U32, "", "grain index"),
+        col("time_s", DType::F64, "s", "time since the start of the trajectory"),
+        col("height_m", DType::F64, "m", "height above the surface"),
+        col("distance_m", DType::F64, "m", "distance from the start point along the initial direction of flight"),
+        col("speed_m_s", DType::F64, "m/s", "speed"),
+        col("mass_kg", DType::F64, "kg", "mass"),
+        col("temperature_K", DType::F64, "K", "temperature"),
+        col("luminosity_W", DType::F64, "W", "luminous power of Eq. 20, -tau v^2/2 dm/dt"),
+    ],
+};
+
+/// `lightcurve.parquet` (Fig. 7).
+pub const LIGHTCURVE: TableSchema = TableSchema {
+    file: "lightcurve.parquet",
+    frame: EARTH,
+    columns: &[
+        col("time_s", DType::F64, "s", "output time"),
+        col("height_m", DType::F64, "m", "luminosity-weighted mean height of the grains (mean height while dark)"),
+        col("luminosity_W", DType::F64, "W", "Eq. 20 summed over the grains"),
+        col("abs_mag", DType::F64, "mag", "-2.5 log10(I / P0); 99 where I = 0"),
+        col("luminous", DType::Bool, "", "I > 0"),
+        col("grains_alive", DType::U32, "", "grains still integrated"),
+    ],
+};
+
+/// `deceleration.parquet` (Fig. 8, Sect. 5.3).
+pub const DECELERATION: TableSchema = TableSchema {
+    file: "deceleration.parquet",
+    frame: EARTH,
+    columns: &[
+        col("time_s", DType::F64, "s", "output time"),
+        col("height_m", DType::F64, "m", "height of the brightest grain"),
+        col("lag_m", DType::F64, "m", "distance of the brightest grain behind the undecelerated body, along the track"),
+        col("height_lag_m", DType::F64, "m", "height of the brightest grain minus that of the undecelerated body"),
+    ],
+};
+
+/// `thi_scan.parquet`: time-height intensity scan (Fig. 9).
+pub const THI_SCAN: TableSchema = TableSchema {
+    file: "thi_scan.parquet",
+    frame: EARTH,
+    columns: &[
+        col("time_s", DType::F64, "s", "output time"),
+        col("height_m", DType::F64, "m", "centre of the height bin"),
+        col("intensity_W", DType::F64, "W", "luminous power of the grains in the bin"),
+    ],
+};
+
+/// `trail.parquet`: intensity along the trail behind the leading grain (Fig. 10).
+pub const TRAIL: TableSchema = TableSchema {
+    file: "trail.parquet",
+    frame: EARTH,
+    columns: &[
+        col("reference_height_m", DType::F64, "m", "configured height of the leading grain"),
+        col("time_s", DType::F64, "s", "output time at which the leading grain is nearest that height"),
+        col("leader_height_m", DType::F64, "m", "height of the leading grain then"),
+        col("distance_behind_m", DType::F64, "m", "centre of the distance bin behind the leading grain"),
+        col("intensity_W", DType::F64, "W", "luminous power in the bin"),
+        col("relative_intensity", DType::F64, "", "intensity / its maximum at this height"),
+    ],
+};
+
+/// `wake.parquet`: wake length against height (Fig. 11).
+pub const WAKE: TableSchema = TableSchema {
+    file: "wake.parquet",
+    frame: EARTH,
+    columns: &[
+        col("time_s", DType::F64, "s", "output time"),
+        col("height_m", DType::F64, "m", "height of the leading luminous grain"),
+        col("wake_length_m", DType::F64, "m", "distance behind the leading luminous grain holding products.wake_light_fraction of the light"),
+        col("luminous_grains", DType::U32, "", "grains with I > 0"),
+    ],
+};
+
+/// `fit.parquet`: every evaluation of `dustball-fit`.
+pub const FIT: TableSchema = TableSchema {
+    file: "fit.parquet",
+    frame: "",
+    columns: &[
+        col("evaluation", DType::U32, "", "evaluation number"),
+        col("heat_of_ablation_J_kg", DType::F64, "J/kg", "L"),
+        col("luminous_efficiency", DType::F64, "", "tau"),
+        col("rms_mag", DType::F64, "mag", "RMS magnitude difference over the overlapping heights"),
+        col("overlap_points", DType::U32, "", "observed points inside the modelled light curve"),
+        col("best", DType::Bool, "", "the best evaluation"),
+    ],
+};
+
 /// All schemas, for documentation and round-trip tests.
-pub const ALL: &[&TableSchema] = &[&AGGREGATE];
+pub const ALL: &[&TableSchema] =
+    &[&AGGREGATE, &SEPARATED, &TRACKS, &LIGHTCURVE, &DECELERATION, &THI_SCAN, &TRAIL, &WAKE, &FIT];

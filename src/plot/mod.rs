@@ -1,4 +1,5 @@
 //! Pictures. Meteor units (km, km/s, magnitudes, µm) appear only here.
 
 pub mod aggregate;
+pub mod charts;
 pub mod raster;
