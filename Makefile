@@ -1,8 +1,9 @@
-# dustball pipeline. `make all` runs the stages that exist, in order, into
-# runs/$(SCENE)/. Each artifact depends on the stage binary, its input
-# artifacts and a stamp holding the resolved config sections the stage reads:
-# the stamp is rewritten only when those sections change, so a change of one
-# section re-runs only the stages that read it.
+# dustball pipeline. `make all` runs the stages, in order, into runs/$(SCENE)/.
+# Each artifact depends on the stage binary, its input artifacts and a stamp
+# holding the resolved config sections the stage reads (the list lives in the
+# library: `dustball-config --stage NAME`). A stamp is rewritten only when those
+# sections change, so a change of one section re-runs only the stages that
+# read it: editing [ablation] or [products] re-runs stage 3 alone.
 
 SCENE ?= small
 CONFIG ?= pipeline.toml
@@ -10,11 +11,12 @@ RUN := runs/$(SCENE)
 BIN := target/release
 CFG := --config $(CONFIG) --scene $(SCENE)
 SETS ?=
-STAGES := dustball-aggregate dustball-config dustball-bench
+OBSERVED ?= data/observations/$(SCENE)_synthetic.csv
+STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-config dustball-bench
 
-.PHONY: all aggregate test bench build clean FORCE
+.PHONY: all aggregate entry ablate fit test bench build clean FORCE
 
-all: aggregate
+all: ablate
 
 build:
 	cargo build --release --bins
@@ -22,23 +24,40 @@ build:
 $(addprefix $(BIN)/,$(STAGES)): FORCE
 	@cargo build --release --bins --quiet
 
-# --- config stamps: rewritten only when the sections' resolved text changes ---
-$(RUN)/.aggregate.cfg: FORCE $(BIN)/dustball-config
+# config stamps: rewritten only when the stage's sections change
+$(RUN)/.%.cfg: FORCE $(BIN)/dustball-config
 	@mkdir -p $(RUN)
-	@$(BIN)/dustball-config $(CFG) $(SETS) --sections material,aggregate --stamp $@
+	@$(BIN)/dustball-config $(CFG) $(SETS) --stage $* --stamp $@
 
-# --- stage 1 ---
+# stage 1
 aggregate: $(RUN)/aggregate.parquet
 $(RUN)/aggregate.parquet: $(RUN)/.aggregate.cfg $(BIN)/dustball-aggregate
 	$(BIN)/dustball-aggregate $(CFG) $(SETS) --run-dir $(RUN)
 
-# --- tests and benchmarks ---
+# stage 2
+entry: $(RUN)/separated.parquet
+$(RUN)/separated.parquet: $(RUN)/.entry.cfg $(RUN)/aggregate.parquet $(BIN)/dustball-entry
+	$(BIN)/dustball-entry $(CFG) $(SETS) --run-dir $(RUN)
+
+# stage 3: tracks and the products (light curve, deceleration, scan, trail, wake)
+ablate: $(RUN)/lightcurve.parquet
+$(RUN)/lightcurve.parquet: $(RUN)/.ablate.cfg $(RUN)/separated.parquet $(BIN)/dustball-ablate
+	$(BIN)/dustball-ablate $(CFG) $(SETS) --run-dir $(RUN)
+
+# fitting L (re-runs only the ablation, in memory)
+fit: $(RUN)/fit.parquet
+$(RUN)/fit.parquet: $(RUN)/.fit.cfg $(RUN)/separated.parquet $(OBSERVED) $(BIN)/dustball-fit
+	$(BIN)/dustball-fit $(CFG) $(SETS) --run-dir $(RUN) --observed $(OBSERVED)
+
 test: build
 	cargo test --release
 	python3 -m pytest -q tests/python
 
 bench: build
 	$(BIN)/dustball-bench $(CFG) aggregate
+	$(BIN)/dustball-bench $(CFG) ablation-accuracy
+	$(MAKE) ablate SCENE=draconid96
+	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 --run-dir runs/draconid96 ablation
 
 clean:
 	rm -rf runs

@@ -35,6 +35,27 @@ enum What {
         #[arg(long, value_delimiter = ',', default_value = "1e-3,3e-4,1e-4,3e-5,1e-5,1e-6,1e-7")]
         rtol: Vec<f64>,
     },
+    /// Writes a synthetic observed light curve (height_km,abs_mag) from the
+    /// separated.parquet in --run-dir, for a known L, with Gaussian noise.
+    SyntheticObservation {
+        #[arg(long)]
+        heat_of_ablation_j_kg: f64,
+        #[arg(long, default_value_t = 0.1)]
+        noise_mag: f64,
+        #[arg(long, default_value_t = 7.0)]
+        limit_mag: f64,
+        #[arg(long, default_value_t = 2)]
+        every: usize,
+        #[arg(long, default_value_t = 11)]
+        seed: u64,
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
+    /// Times a fit of L on the separated.parquet in --run-dir against --observed.
+    Fit {
+        #[arg(long)]
+        observed: std::path::PathBuf,
+    },
     /// The ablation stage's integration of every grain of a separated.parquet (in --run-dir).
     Ablation {
         #[arg(long, default_value_t = 3)]
@@ -47,6 +68,31 @@ fn main() {
     let cfg = exit_on_error(args.common.load());
     match args.what {
         What::AblationAccuracy { reference, rtol } => ablation_accuracy(&cfg, &reference, &rtol),
+        What::SyntheticObservation { heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed, out } => {
+            let (sep, _) = exit_on_error(dustball::entry::read_separated(&args.common.run_dir.join("separated.parquet")));
+            let obs = exit_on_error(dustball::fit::synthetic_observation(&cfg, &sep, heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed));
+            let note = format!(
+                "SYNTHETIC light curve made by dustball-bench synthetic-observation: L = {heat_of_ablation_j_kg:e} J/kg,\n\
+                 tau = {}, Gaussian noise {noise_mag} mag (seed {seed}), points brighter than {limit_mag} mag.\n\
+                 Not an observation of a real meteor.",
+                cfg.ablation.luminous_efficiency
+            );
+            exit_on_error(dustball::fit::write_observation(&out, &obs, &note));
+            println!("{} points written to {}", obs.height_m.len(), out.display());
+        }
+        What::Fit { observed } => {
+            let t0 = Instant::now();
+            let s = exit_on_error(dustball::fit::run(&cfg, &args.common.run_dir, &observed, &|_| {}));
+            println!(
+                "{} evaluations in {:.2} s ({:.2} s each): L = {:.4e} J/kg, tau = {:.5}, RMS {:.4} mag",
+                s.evaluations,
+                t0.elapsed().as_secs_f64(),
+                t0.elapsed().as_secs_f64() / s.evaluations as f64,
+                s.heat_of_ablation_J_kg,
+                s.luminous_efficiency,
+                s.rms_mag
+            );
+        }
         What::Ablation { repeat } => {
             let (sep, _) = exit_on_error(dustball::entry::read_separated(&args.common.run_dir.join("separated.parquet")));
             let air = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));

@@ -10,8 +10,11 @@ struct Args {
     #[command(flatten)]
     common: CommonArgs,
     /// Comma-separated sections (default: all).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "stage")]
     sections: Option<String>,
+    /// The sections a stage reads: aggregate, entry, ablate or fit.
+    #[arg(long)]
+    stage: Option<String>,
     /// Write the resolved sections to this file, but only if its content changes.
     #[arg(long)]
     stamp: Option<std::path::PathBuf>,
@@ -20,9 +23,21 @@ struct Args {
 fn main() {
     let args = Args::parse();
     let cfg = exit_on_error(args.common.load());
-    let names: Vec<String> = match &args.sections {
-        Some(s) => s.split(',').map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect(),
-        None => dustball::config::SECTIONS.iter().map(|s| s.to_string()).collect(),
+    let names: Vec<String> = match (&args.sections, &args.stage) {
+        (Some(s), _) => s.split(',').map(|x| x.trim().to_string()).filter(|x| !x.is_empty()).collect(),
+        (None, Some(stage)) => {
+            let list: &[&str] = match stage.as_str() {
+                "aggregate" => dustball::aggregate::SECTIONS,
+                "entry" => dustball::entry::SECTIONS,
+                "ablate" => dustball::ablation::SECTIONS,
+                "fit" => dustball::fit::SECTIONS,
+                other => exit_on_error(Err(Error::Usage(format!(
+                    "--stage: unknown stage `{other}`; known: aggregate, entry, ablate, fit"
+                )))),
+            };
+            list.iter().map(|s| s.to_string()).collect()
+        }
+        (None, None) => dustball::config::SECTIONS.iter().map(|s| s.to_string()).collect(),
     };
     for n in &names {
         if !dustball::config::SECTIONS.contains(&n.as_str()) {

@@ -35,6 +35,9 @@ pub struct Settings {
     pub max_time_s: f64,
     /// A grain slower than this has stopped ablating for good (m/s).
     pub min_speed_m_s: f64,
+    /// After its peak, a decelerating grain fainter than this fraction of its
+    /// peak luminosity has faded for good.
+    pub end_luminosity_fraction: f64,
     /// Origin and direction of `distance_m` (the start point and v̂0).
     pub track_origin_m: [f64; 3],
     pub track_direction: [f64; 3],
@@ -51,6 +54,8 @@ pub enum EndReason {
     MaxTime,
     /// Slower than `min_speed_m_s`: drag has stopped it before full ablation.
     Decelerated,
+    /// Past its peak, decelerated and fainter than `end_luminosity_fraction` of the peak.
+    Faded,
 }
 
 /// Energy budget of one grain (J), see docs/model.md.
@@ -176,6 +181,8 @@ pub fn integrate(env: &Env, set: &Settings, start: &GrainStart) -> Result<Track>
     let mut yn = [0.0; N];
     let mut fnew = [0.0; N];
     let mut tmp = [0.0; N];
+    let mut peak_lum: f64 = 0.0;
+    let mut speed_at_peak = f64::INFINITY;
     let end = loop {
         if t >= set.max_time_s {
             break EndReason::MaxTime;
@@ -272,8 +279,17 @@ pub fn integrate(env: &Env, set: &Settings, start: &GrainStart) -> Result<Track>
         if height < set.min_height_m {
             break EndReason::MinHeight;
         }
-        if (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]) < set.min_speed_m_s * set.min_speed_m_s {
+        let speed = (y[3] * y[3] + y[4] * y[4] + y[5] * y[5]).sqrt();
+        if speed < set.min_speed_m_s {
             break EndReason::Decelerated;
+        }
+        // heating ∝ ρ v³ only falls once drag has taken over: a faded remnant stays dark
+        let lum = luminosity(env.model, speed, y[R], y[T]);
+        if lum > peak_lum {
+            peak_lum = lum;
+            speed_at_peak = speed;
+        } else if lum < set.end_luminosity_fraction * peak_lum && speed < 0.8 * speed_at_peak {
+            break EndReason::Faded;
         }
         h = h_prev * (0.9 / err.max(1e-10).sqrt()).clamp(0.2, 4.0);
     };

@@ -36,6 +36,7 @@ pub fn simulate(cfg: &Config, sep: &Separated, air: &AtmosphereTable, progress: 
         min_height_m: a.min_height_m,
         max_time_s: a.max_time_s,
         min_speed_m_s: a.min_speed_m_s,
+        end_luminosity_fraction: a.end_luminosity_fraction,
         track_origin_m: [0.0, 0.0, cfg.trajectory.initial_height_m],
         track_direction: entry_direction(&cfg.trajectory),
     };
@@ -69,11 +70,14 @@ pub struct Summary {
     pub reached_min_height: usize,
     pub reached_max_time: usize,
     pub decelerated: usize,
+    pub faded: usize,
     pub heat_of_ablation_J_kg: f64,
     pub luminous_efficiency: f64,
     pub peak_abs_mag: f64,
     pub peak_height_m: f64,
     pub integration_s: f64,
+    pub write_tracks_s: f64,
+    pub products_s: f64,
 }
 
 /// Reads `separated.parquet`, integrates, writes `tracks.parquet` and the products.
@@ -90,9 +94,13 @@ pub fn run(cfg: &Config, run_dir: &Path, progress: &(dyn Fn() + Sync), on_total:
     let integration_s = t0.elapsed().as_secs_f64();
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(SEPARATED.file.into(), file_hash(&input)?);
+    let t1 = std::time::Instant::now();
     write_tracks(&run_dir.join(TRACKS.file), cfg, &tracks, &meta)?;
+    let write_tracks_s = t1.elapsed().as_secs_f64();
+    let t2 = std::time::Instant::now();
     let products = crate::products::compute(cfg, &tracks);
     crate::products::write(run_dir, cfg, &products, &meta)?;
+    let products_s = t2.elapsed().as_secs_f64();
     let peak = products.lightcurve.peak();
     Ok(Summary {
         grains: tracks.len(),
@@ -103,11 +111,14 @@ pub fn run(cfg: &Config, run_dir: &Path, progress: &(dyn Fn() + Sync), on_total:
         reached_min_height: tracks.iter().filter(|t| t.end == Some(EndReason::MinHeight)).count(),
         reached_max_time: tracks.iter().filter(|t| t.end == Some(EndReason::MaxTime)).count(),
         decelerated: tracks.iter().filter(|t| t.end == Some(EndReason::Decelerated)).count(),
+        faded: tracks.iter().filter(|t| t.end == Some(EndReason::Faded)).count(),
         heat_of_ablation_J_kg: GrainModel::new(cfg).heat_of_ablation,
         luminous_efficiency: cfg.ablation.luminous_efficiency,
         peak_abs_mag: peak.map(|p| p.1).unwrap_or(f64::NAN).min(99.0),
         peak_height_m: peak.map(|p| p.0).unwrap_or(0.0),
         integration_s,
+        write_tracks_s,
+        products_s,
     })
 }
 

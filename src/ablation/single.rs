@@ -18,6 +18,7 @@ pub fn settings(cfg: &Config, output_interval_s: f64) -> Settings {
         min_height_m: a.min_height_m,
         max_time_s: a.max_time_s,
         min_speed_m_s: a.min_speed_m_s,
+        end_luminosity_fraction: a.end_luminosity_fraction,
         track_origin_m: [0.0, 0.0, cfg.trajectory.initial_height_m],
         track_direction: entry_direction(&cfg.trajectory),
     }

@@ -330,7 +330,7 @@ pub struct Ablation {
     /// Relative tolerance of the adaptive integrator (–). Default 1e-4: heights of
     /// mass loss and peak within 40 m, peak magnitude within 0.005 (docs/benchmarks.md).
     pub rtol: f64,
-    /// Interval of the output times, common to all grains (s). Default 0.01.
+    /// Interval of the output times, common to all grains (s). Default 0.02 (50 per second).
     pub output_interval_s: f64,
     /// A grain ends when its mass falls below this fraction of its initial mass (–). Default 1e-4.
     pub final_mass_fraction: f64,
@@ -341,6 +341,9 @@ pub struct Ablation {
     /// A grain ends when drag has slowed it below this speed (m s⁻¹): the heating,
     /// ∝ v³, is then too weak to ablate it again. Default 3000.
     pub min_speed_m_s: f64,
+    /// A grain past its peak, slowed below 0.8 of its speed there and fainter
+    /// than this fraction of its peak luminosity ends (–). Default 1e-4 (10 mag).
+    pub end_luminosity_fraction: f64,
 }
 
 impl Default for Ablation {
@@ -349,11 +352,12 @@ impl Default for Ablation {
             heat_of_ablation_J_kg: None,
             luminous_efficiency: 0.01,
             rtol: 1e-4,
-            output_interval_s: 0.01,
+            output_interval_s: 0.02,
             final_mass_fraction: 1e-4,
             min_height_m: 60e3,
             max_time_s: 60.0,
             min_speed_m_s: 3000.0,
+            end_luminosity_fraction: 1e-4,
         }
     }
 }

@@ -188,6 +188,7 @@ impl Config {
         non_negative("ablation.min_height_m", ab.min_height_m)?;
         positive("ablation.max_time_s", ab.max_time_s)?;
         non_negative("ablation.min_speed_m_s", ab.min_speed_m_s)?;
+        within("ablation.end_luminosity_fraction", ab.end_luminosity_fraction, 0.0, 1.0, false, true)?;
         if ab.max_time_s / ab.output_interval_s > 1e7 {
             return Err(Error::value(
                 "ablation.output_interval_s",

@@ -282,3 +282,42 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
         wall_time_s: t0.elapsed().as_secs_f64(),
     })
 }
+
+/// A synthetic observation: the modelled light curve for heat of ablation `l`
+/// (and the configured τ), its points brighter than `limit_mag`, every `every`-th
+/// output time, with Gaussian noise of `noise_mag` (seeded).
+pub fn synthetic_observation(cfg: &Config, sep: &Separated, l: f64, noise_mag: f64, limit_mag: f64, every: usize, seed: u64) -> Result<Observation> {
+    use rand::{RngExt, SeedableRng};
+    let air = AtmosphereTable::new(&cfg.atmosphere)?;
+    let mut c = cfg.clone();
+    c.ablation.heat_of_ablation_J_kg = Some(l);
+    let lc = lightcurve(&c, &simulate(&c, sep, &air, &|| {})?);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut obs = Observation { height_m: vec![], abs_mag: vec![] };
+    for i in (0..lc.time_s.len()).step_by(every.max(1)) {
+        if lc.abs_mag[i] < limit_mag {
+            let u1: f64 = 1.0 - rng.random::<f64>();
+            let u2: f64 = rng.random::<f64>();
+            let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+            obs.height_m.push(lc.height_m[i]);
+            obs.abs_mag.push(lc.abs_mag[i] + noise_mag * z);
+        }
+    }
+    Ok(obs)
+}
+
+/// Writes an observation in the `height_km,abs_mag` format (atomically).
+pub fn write_observation(path: &Path, obs: &Observation, comment: &str) -> Result<()> {
+    let mut text = String::new();
+    for line in comment.lines() {
+        text.push_str(&format!("# {line}\n"));
+    }
+    text.push_str("height_km,abs_mag\n");
+    for (h, m) in obs.height_m.iter().zip(&obs.abs_mag) {
+        text.push_str(&format!("{:.4},{:.4}\n", h / 1e3, m));
+    }
+    crate::io::write_atomic(path, |f| {
+        use std::io::Write;
+        f.write_all(text.as_bytes()).map_err(|e| Error::io(path, e))
+    })
+}

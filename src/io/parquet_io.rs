@@ -43,12 +43,12 @@ impl ColumnData {
             ColumnData::Bool(_) => DType::Bool,
         }
     }
-    fn to_arrow(&self) -> ArrayRef {
+    fn into_arrow(self) -> ArrayRef {
         match self {
-            ColumnData::U32(v) => Arc::new(UInt32Array::from(v.clone())),
-            ColumnData::I64(v) => Arc::new(Int64Array::from(v.clone())),
-            ColumnData::F64(v) => Arc::new(Float64Array::from(v.clone())),
-            ColumnData::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
+            ColumnData::U32(v) => Arc::new(UInt32Array::from(v)),
+            ColumnData::I64(v) => Arc::new(Int64Array::from(v)),
+            ColumnData::F64(v) => Arc::new(Float64Array::from(v)),
+            ColumnData::Bool(v) => Arc::new(BooleanArray::from(v)),
         }
     }
 }
@@ -121,11 +121,11 @@ pub fn write_table(path: &Path, schema: &TableSchema, columns: Vec<ColumnData>, 
     let mut smd = HashMap::new();
     smd.insert("dustball.frame".to_string(), schema.frame.to_string());
     let arrow_schema = Arc::new(Schema::new(fields).with_metadata(smd));
-    let arrays: Vec<ArrayRef> = columns.iter().map(|c| c.to_arrow()).collect();
+    let arrays: Vec<ArrayRef> = columns.into_iter().map(|c| c.into_arrow()).collect();
     let batch = RecordBatch::try_new(arrow_schema.clone(), arrays).map_err(|e| Error::Internal(e.to_string()))?;
     let kv: Vec<KeyValue> = meta.to_pairs().into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
     let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).expect("level")))
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(1).expect("level")))
         .set_key_value_metadata(Some(kv))
         .set_created_by(format!("dustball {}", env!("CARGO_PKG_VERSION")))
         .build();

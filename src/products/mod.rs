@@ -58,11 +58,15 @@ pub struct Products {
     pub wake: ([Vec<f64>; 3], Vec<u32>),
 }
 
-/// Samples of all grains at output index k: (grain index, sample index).
-fn at_k(tracks: &[Track], k: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
-    tracks.iter().enumerate().filter_map(move |(g, t)| {
-        (k >= t.first_index && k < t.first_index + t.len()).then(|| (g, k - t.first_index))
-    })
+/// For each output index k0 + k, the samples there: (grain index, sample index).
+fn index_by_time(tracks: &[Track], k0: usize, n: usize) -> Vec<Vec<(u32, u32)>> {
+    let mut idx = vec![Vec::new(); n];
+    for (g, t) in tracks.iter().enumerate() {
+        for i in 0..t.len() {
+            idx[t.first_index + i - k0].push((g as u32, i as u32));
+        }
+    }
+    idx
 }
 
 pub fn magnitude(luminosity_w: f64, p0: f64) -> f64 {
@@ -113,6 +117,8 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
     let k0 = (lc.time_s.first().copied().unwrap_or(0.0) / dt).round() as usize;
     let n = lc.time_s.len();
     let mut out = Products { lightcurve: lc, ..Default::default() };
+    let by_k = index_by_time(tracks, k0, n);
+    let at_k = |_: &[Track], k: usize| by_k[k - k0].iter().map(|&(g, i)| (g as usize, i as usize));
 
     // brightest and leading grains per output time
     let mut brightest: Vec<Option<(usize, usize)>> = vec![None; n];
