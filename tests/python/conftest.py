@@ -19,5 +19,6 @@ def stage(name, *args, check=True):
 @pytest.fixture(scope="session")
 def small_run(tmp_path_factory):
     run = tmp_path_factory.mktemp("small")
-    stage("dustball-aggregate", "--config", ROOT / "pipeline.toml", "--scene", "small", "--run-dir", run)
+    for name in ["dustball-aggregate", "dustball-entry", "dustball-ablate"]:
+        stage(name, "--config", ROOT / "pipeline.toml", "--scene", "small", "--run-dir", run)
     return run
