@@ -56,6 +56,8 @@ enum What {
         #[arg(long)]
         observed: std::path::PathBuf,
     },
+    /// The atmosphere table of `[atmosphere]` at heights from 60 to 400 km, as JSON.
+    Atmosphere,
     /// The ablation stage's integration of every grain of a separated.parquet (in --run-dir).
     Ablation {
         #[arg(long, default_value_t = 3)]
@@ -68,6 +70,20 @@ fn main() {
     let cfg = exit_on_error(args.common.load());
     match args.what {
         What::AblationAccuracy { reference, rtol } => ablation_accuracy(&cfg, &reference, &rtol),
+        What::Atmosphere => {
+            let t0 = Instant::now();
+            let table = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));
+            let build_s = t0.elapsed().as_secs_f64();
+            let rows: Vec<serde_json::Value> = (0..=68)
+                .map(|k| {
+                    let h = 60e3 + 5e3 * k as f64;
+                    let s = table.state(h);
+                    serde_json::json!({"height_m": h, "density_kg_m3": s.density_kg_m3,
+                        "n2_number_density_m3": s.n2_number_density_m3, "temperature_K": s.temperature_K})
+                })
+                .collect();
+            println!("{}", serde_json::json!({"table_build_s": build_s, "rows": rows}));
+        }
         What::SyntheticObservation { heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed, out } => {
             let (sep, _) = exit_on_error(dustball::entry::read_separated(&args.common.run_dir.join("separated.parquet")));
             let obs = exit_on_error(dustball::fit::synthetic_observation(&cfg, &sep, heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed));

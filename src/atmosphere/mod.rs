@@ -25,6 +25,16 @@ pub fn nrlmsise00(cfg: &config::Atmosphere, height_m: f64) -> Result<AirState> {
     Ok(evaluate(&model, cfg, t, height_m))
 }
 
+/// NRLMSISE-00 (gtd7) for a fully specified model input, in SI units.
+pub fn evaluate_input(model: &Model, input: &Input<f64>) -> AirState {
+    let out = model.gtd7(input);
+    AirState {
+        density_kg_m3: out.total_mass,
+        n2_number_density_m3: out.molecular_nitrogen,
+        temperature_K: out.temperature,
+    }
+}
+
 fn evaluate(model: &Model, cfg: &config::Atmosphere, t: crate::time::UtcTime, height_m: f64) -> AirState {
     let input = Input::consistent(
         t.day_of_year as i32,
@@ -36,12 +46,7 @@ fn evaluate(model: &Model, cfg: &config::Atmosphere, t: crate::time::UtcTime, he
         cfg.f107,
         MagneticActivity::Daily { ap: cfg.ap },
     );
-    let out = model.gtd7(&input);
-    AirState {
-        density_kg_m3: out.total_mass,
-        n2_number_density_m3: out.molecular_nitrogen,
-        temperature_K: out.temperature,
-    }
+    evaluate_input(model, &input)
 }
 
 /// NRLMSISE-00 tabulated on a uniform height grid.
@@ -55,9 +60,11 @@ pub struct AtmosphereTable {
 }
 
 impl AtmosphereTable {
-    /// Default grid: 0–1000 km every 100 m (10,001 model evaluations, ~20 ms).
+    /// Default grid: 0–1000 km every 50 m (20,001 model evaluations). Relative
+    /// error of ρ against the model: below 1e-4 except within one step of the
+    /// model's own jump at 72.5 km.
     pub fn new(cfg: &config::Atmosphere) -> Result<Self> {
-        Self::with_grid(cfg, 0.0, 1000e3, 100.0)
+        Self::with_grid(cfg, 0.0, 1000e3, 50.0)
     }
 
     pub fn with_grid(cfg: &config::Atmosphere, min_m: f64, max_m: f64, step_m: f64) -> Result<Self> {
@@ -116,13 +123,19 @@ mod tests {
     #[test]
     fn table_interpolation_matches_the_model() {
         let cfg = config::Atmosphere::default();
-        let table = AtmosphereTable::with_grid(&cfg, 60e3, 300e3, 100.0).unwrap();
+        let table = AtmosphereTable::with_grid(&cfg, 60e3, 300e3, 50.0).unwrap();
         let mut worst: f64 = 0.0;
         for k in 0..500 {
             let h = 70e3 + 229.7 * k as f64 + 13.0;
             let exact = nrlmsise00(&cfg, h).unwrap();
             let s = table.state(h);
-            worst = worst.max((s.density_kg_m3 / exact.density_kg_m3 - 1.0).abs());
+            let e = (s.density_kg_m3 / exact.density_kg_m3 - 1.0).abs();
+            if (h - 72.5e3).abs() < 100.0 {
+                // NRLMSISE-00 itself jumps at 72.5 km; the table smears the jump over one step
+                assert!(e < 3e-3, "at the 72.5 km jump: {e}");
+            } else {
+                worst = worst.max(e);
+            }
         }
         assert!(worst < 1e-4, "table error {worst}");
     }
