@@ -56,6 +56,17 @@ enum What {
         #[arg(long)]
         observed: std::path::PathBuf,
     },
+    /// Several runs' light curves on one plot, with onset and peak heights.
+    Lightcurves {
+        /// Run folders holding lightcurve.parquet.
+        #[arg(long, value_delimiter = ',')]
+        runs: Vec<std::path::PathBuf>,
+        /// Labels, one per run.
+        #[arg(long, value_delimiter = ',')]
+        labels: Vec<String>,
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
     /// The atmosphere table of `[atmosphere]` at heights from 60 to 400 km, as JSON.
     Atmosphere,
     /// The ablation stage's integration of every grain of a separated.parquet (in --run-dir).
@@ -70,6 +81,23 @@ fn main() {
     let cfg = exit_on_error(args.common.load());
     match args.what {
         What::AblationAccuracy { reference, rtol } => ablation_accuracy(&cfg, &reference, &rtol),
+        What::Lightcurves { runs, labels, out } => {
+            use dustball::plot::charts::{line_chart, Series, PALETTE};
+            let mut series = vec![];
+            println!("| run | onset (+10 mag) height (km) | onset (+7 mag) height (km) | peak height (km) | peak magnitude |");
+            println!("|---|---|---|---|---|");
+            for (i, dir) in runs.iter().enumerate() {
+                let t = exit_on_error(dustball::io::read_table(&dir.join("lightcurve.parquet"), &dustball::io::schema::LIGHTCURVE));
+                let (h, m) = (t.f64("height_m"), t.f64("abs_mag"));
+                let onset = |lim: f64| (0..h.len()).find(|&k| m[k] <= lim).map(|k| format!("{:.2}", h[k] / 1e3)).unwrap_or("–".into());
+                let k = (0..h.len()).min_by(|&a, &b| m[a].total_cmp(&m[b])).unwrap();
+                let label = labels.get(i).cloned().unwrap_or_else(|| dir.display().to_string());
+                println!("| {label} | {} | {} | {:.2} | {:.2} |", onset(10.0), onset(7.0), h[k] / 1e3, m[k]);
+                let pts = (0..h.len()).filter(|&k| m[k] < 12.0).map(|k| (m[k], h[k] / 1e3)).collect();
+                series.push(Series { name: label, points: pts, color: PALETTE[i % 6], dots: false });
+            }
+            exit_on_error(line_chart(&out, (900, 600), "Light curves", "absolute magnitude", "height (km)", &series, true));
+        }
         What::Atmosphere => {
             let t0 = Instant::now();
             let table = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));

@@ -120,8 +120,10 @@ pub fn line_chart(
 pub fn products(run_dir: &Path, cfg: &Config, p: &Products) -> Result<()> {
     let size = (cfg.products.plot_width_px, cfg.products.plot_height_px);
     let lc = &p.lightcurve;
+    // down to 8 mag fainter than the peak: the faint tails would flatten the curve
+    let faint = lc.abs_mag.iter().cloned().fold(DARK_MAG, f64::min) + 8.0;
     let pts: Vec<(f64, f64)> = (0..lc.time_s.len())
-        .filter(|&i| lc.abs_mag[i] < DARK_MAG)
+        .filter(|&i| lc.abs_mag[i] < DARK_MAG.min(faint))
         .map(|i| (lc.abs_mag[i], lc.height_m[i] / 1e3))
         .collect();
     line_chart(
