@@ -87,11 +87,10 @@ pub fn rhs(env: &Env, y: &[f64; N], f: &mut [f64; N]) -> [[f64; 2]; 2] {
     let v = [y[3], y[4], y[5]];
     let r = y[R].max(0.0);
     let temp = y[T];
-    let h = env.earth.height(&p);
+    let (h, grav) = env.earth.height_and_gravity(&p);
     let rho_a = env.air.density(h);
     let speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     let speed = speed2.sqrt();
-    let grav = env.earth.gravity(&p);
     let area = 4.0 * std::f64::consts::PI * r * r;
     let mass = g.mass(r);
     // Eq. 32: m dv/dt = −Γ S ρ_a v² v̂, S = π r²; per unit mass 3Γρ_a|v|/(4 ρ r)

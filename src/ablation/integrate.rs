@@ -284,7 +284,7 @@ pub fn integrate(env: &Env, set: &Settings, start: &GrainStart) -> Result<Track>
             break EndReason::Decelerated;
         }
         // heating ∝ ρ v³ only falls once drag has taken over: a faded remnant stays dark
-        let lum = luminosity(env.model, speed, y[R], y[T]);
+        let lum = f0[Q_LIGHT]; // = Eq. 20 at the new state, from its right-hand side
         if lum > peak_lum {
             peak_lum = lum;
             speed_at_peak = speed;

@@ -32,6 +32,22 @@ impl Earth {
         }
     }
 
+    /// Height and gravity together (one square root for the spherical Earth).
+    #[inline]
+    pub fn height_and_gravity(&self, p: &[f64; 3]) -> (f64, [f64; 3]) {
+        let r = self.radius_m;
+        match self.model {
+            EarthModel::Flat => (p[2], self.gravity(p)),
+            EarthModel::Spherical => {
+                let zc = p[2] + r;
+                let d2 = p[0] * p[0] + p[1] * p[1] + zc * zc;
+                let d = d2.sqrt();
+                let g_over_d = self.surface_gravity_m_s2 * r * r / (d2 * d);
+                (d - r, [-g_over_d * p[0], -g_over_d * p[1], -g_over_d * zc])
+            }
+        }
+    }
+
     /// Gravitational acceleration (m s⁻²).
     #[inline]
     pub fn gravity(&self, p: &[f64; 3]) -> [f64; 3] {
@@ -103,6 +119,20 @@ mod tests {
             let u = entry_direction(&t);
             let p = [s * u[0], 0.0, t.initial_height_m + s * u[2]];
             assert!((e.height(&p) - 120e3).abs() < 1e-6, "{model:?}");
+        }
+    }
+
+    #[test]
+    fn height_and_gravity_agree_with_the_separate_functions() {
+        for model in [EarthModel::Flat, EarthModel::Spherical] {
+            let e = Earth::new(&Trajectory { earth: model, ..Default::default() });
+            let p = [1.2e5, -3e3, 1.1e5];
+            let (h, g) = e.height_and_gravity(&p);
+            assert!((h - e.height(&p)).abs() < 1e-9);
+            let g2 = e.gravity(&p);
+            for k in 0..3 {
+                assert!((g[k] - g2[k]).abs() < 1e-12);
+            }
         }
     }
 
