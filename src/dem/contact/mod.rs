@@ -1,5 +1,7 @@
 //! Contact kernels: plain functions of plain numbers (Sect. 2.1).
 
+pub mod ringl_urbassek;
+
 /// Reduced radius of Eq. 2, 1/r_red = 1/r_i + 1/r_j (m).
 pub fn reduced_radius(r_i: f64, r_j: f64) -> f64 {
     r_i * r_j / (r_i + r_j)

@@ -1,0 +1,273 @@
+//! The Ringl & Urbassek (2012) contact law as the paper writes it (Eqs. 24–29):
+//! DMT adhesion, Hertz repulsion with viscoelastic damping, viscous sliding,
+//! twisting and rolling friction, each capped. Plain functions of plain numbers.
+//!
+//! Conventions (docs/model.md): n̂ points from grain i to grain j; the overlap
+//! is δ = r_i + r_j − |x_j − x_i|; v_n = (v_i − v_j)·n̂ = dδ/dt; forces and
+//! moments returned act on grain i (grain j gets the opposite force and the
+//! opposite twisting and rolling moments). The contact point divides the
+//! centre distance in the ratio of the radii, so the friction force makes no
+//! net moment about the pair and angular momentum is conserved.
+
+use super::{adhesion_force, reduced_radius};
+
+type V3 = [f64; 3];
+
+#[inline]
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn cross(a: V3, b: V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+#[inline]
+fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline]
+fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Material and damping constants of the contact law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactLaw {
+    /// γ (J m⁻²).
+    pub surface_energy: f64,
+    /// E/(1 − ν²) (Pa).
+    pub effective_modulus: f64,
+    /// G = E/(2(1 + ν)) (Pa).
+    pub shear_modulus: f64,
+    /// A of Eq. 25 (s).
+    pub dissipation: f64,
+    /// η_tang of Eq. 26 (kg s⁻¹).
+    pub tangential_damping: f64,
+    /// c of η_roll = η_twist = c r_red² η_tang (docs/model.md).
+    pub roll_twist_factor: f64,
+    /// ξ_yield (m).
+    pub critical_rolling_displacement: f64,
+}
+
+impl ContactLaw {
+    pub fn new(cfg: &crate::Config) -> Self {
+        let m = &cfg.material;
+        ContactLaw {
+            surface_energy: m.surface_energy_J_m2,
+            effective_modulus: m.youngs_modulus_Pa / (1.0 - m.poisson_ratio * m.poisson_ratio),
+            shear_modulus: m.youngs_modulus_Pa / (2.0 * (1.0 + m.poisson_ratio)),
+            dissipation: cfg.dem.dissipation_s,
+            tangential_damping: cfg.dem.tangential_damping_kg_s,
+            roll_twist_factor: cfg.dem.roll_twist_damping_factor,
+            critical_rolling_displacement: m.critical_rolling_displacement_m,
+        }
+    }
+
+    /// Net normal force of Eqs. 1 and 25 along n̂ on grain i (positive pulls i
+    /// towards j): F_adh − max(0, (2/3) E/(1−ν²) √r_red (δ^{3/2} + A v_n √δ)),
+    /// zero without overlap.
+    #[inline]
+    pub fn normal_force(&self, r_red: f64, overlap: f64, v_n: f64) -> f64 {
+        if overlap <= 0.0 {
+            return 0.0;
+        }
+        let sd = overlap.sqrt();
+        let rep = (2.0 / 3.0 * self.effective_modulus * r_red.sqrt() * (overlap * sd + self.dissipation * v_n * sd)).max(0.0);
+        adhesion_force(self.surface_energy, r_red) - rep
+    }
+
+    /// Cap of the sliding force, Eq. 26: (G/2π) π a² with a² = δ r_red (Eq. 5).
+    #[inline]
+    pub fn sliding_cap(&self, r_red: f64, overlap: f64) -> f64 {
+        0.5 * self.shear_modulus * overlap.max(0.0) * r_red
+    }
+
+    /// Cap of the twisting moment, Eq. 28: (G/3π) a³.
+    #[inline]
+    pub fn twisting_cap(&self, r_red: f64, overlap: f64) -> f64 {
+        let a = (overlap.max(0.0) * r_red).sqrt();
+        self.shear_modulus / (3.0 * std::f64::consts::PI) * a * a * a
+    }
+
+    /// Cap of the rolling moment, Eq. 29: 2 F_adh ξ_yield.
+    #[inline]
+    pub fn rolling_cap(&self, r_red: f64) -> f64 {
+        2.0 * adhesion_force(self.surface_energy, r_red) * self.critical_rolling_displacement
+    }
+
+    /// η_roll = η_twist = c r_red² η_tang (kg m² s⁻¹).
+    #[inline]
+    pub fn rotational_damping(&self, r_red: f64) -> f64 {
+        self.roll_twist_factor * r_red * r_red * self.tangential_damping
+    }
+}
+
+/// Two grains: positions, velocities, angular velocities, radii.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    pub x_i: V3,
+    pub x_j: V3,
+    pub v_i: V3,
+    pub v_j: V3,
+    pub w_i: V3,
+    pub w_j: V3,
+    pub r_i: f64,
+    pub r_j: f64,
+}
+
+/// What a contact does to grain i (j gets −force, and −twist −roll moments).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactResult {
+    pub overlap: f64,
+    pub force_i: V3,
+    /// Total moment on i (friction lever + twisting + rolling).
+    pub torque_i: V3,
+    /// Total moment on j.
+    pub torque_j: V3,
+    /// Which friction terms were at their caps (yielding).
+    pub sliding_capped: bool,
+    pub twisting_capped: bool,
+    pub rolling_capped: bool,
+}
+
+/// Eqs. 24–29 for one pair; `None` if the grains do not overlap.
+pub fn contact(law: &ContactLaw, p: &Pair) -> Option<ContactResult> {
+    let d_vec = sub(p.x_j, p.x_i);
+    let d = norm(d_vec);
+    let overlap = p.r_i + p.r_j - d;
+    if overlap <= 0.0 || d == 0.0 {
+        return None;
+    }
+    let n = scale(d_vec, 1.0 / d);
+    let r_red = reduced_radius(p.r_i, p.r_j);
+    // lever arms to the common contact point
+    let a_i = d * p.r_i / (p.r_i + p.r_j);
+    let a_j = d * p.r_j / (p.r_i + p.r_j);
+    let v_rel = sub(p.v_i, p.v_j);
+    let v_n = dot(v_rel, n);
+    let f_n = law.normal_force(r_red, overlap, v_n);
+    let mut force = scale(n, f_n);
+    let mut res = ContactResult { overlap, ..Default::default() };
+
+    // sliding, Eq. 26, along the relative tangential velocity of the contact point
+    let v_c = add(v_rel, cross(add(scale(p.w_i, a_i), scale(p.w_j, a_j)), n));
+    let v_t = sub(v_c, scale(n, dot(v_c, n)));
+    let vt = norm(v_t);
+    let mut torque_i = [0.0; 3];
+    let mut torque_j = [0.0; 3];
+    if vt > 0.0 {
+        let cap = law.sliding_cap(r_red, overlap);
+        let mag = law.tangential_damping * vt;
+        res.sliding_capped = mag > cap;
+        let f_t = scale(v_t, -mag.min(cap) / vt);
+        force = add(force, f_t);
+        // friction acts at the contact point: a_i n̂ from i, −a_j n̂ from j (force −f_t)
+        torque_i = cross(scale(n, a_i), f_t);
+        torque_j = cross(scale(n, a_j), f_t);
+    }
+    // twisting and rolling, Eqs. 28–29, from the relative angular velocity
+    let w_rel = sub(p.w_i, p.w_j);
+    let w_tw = scale(n, dot(w_rel, n));
+    let w_ro = sub(w_rel, w_tw);
+    let eta = law.rotational_damping(r_red);
+    let mut m_rot = [0.0; 3];
+    let tw = norm(w_tw);
+    if tw > 0.0 {
+        let cap = law.twisting_cap(r_red, overlap);
+        res.twisting_capped = eta * tw > cap;
+        m_rot = add(m_rot, scale(w_tw, -(eta * tw).min(cap) / tw));
+    }
+    let ro = norm(w_ro);
+    if ro > 0.0 {
+        let cap = law.rolling_cap(r_red);
+        res.rolling_capped = eta * ro > cap;
+        m_rot = add(m_rot, scale(w_ro, -(eta * ro).min(cap) / ro));
+    }
+    res.force_i = force;
+    res.torque_i = add(torque_i, m_rot);
+    res.torque_j = sub(torque_j, m_rot);
+    Some(res)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::contact::equilibrium_overlap;
+
+    fn law() -> ContactLaw {
+        ContactLaw::new(&crate::Config::default())
+    }
+
+    fn pair(overlap: f64) -> Pair {
+        let (ri, rj) = (25e-6, 30e-6);
+        Pair { x_i: [0.0; 3], x_j: [ri + rj - overlap, 0.0, 0.0], v_i: [0.0; 3], v_j: [0.0; 3], w_i: [0.0; 3], w_j: [0.0; 3], r_i: ri, r_j: rj }
+    }
+
+    #[test]
+    fn no_force_at_rest_at_the_equilibrium_overlap() {
+        let l = law();
+        let rr = reduced_radius(25e-6, 30e-6);
+        let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
+        let f = l.normal_force(rr, eq, 0.0);
+        assert!(f.abs() < 1e-12 * adhesion_force(l.surface_energy, rr), "{f}");
+        assert!(l.normal_force(rr, 0.5 * eq, 0.0) > 0.0 && l.normal_force(rr, 2.0 * eq, 0.0) < 0.0);
+        assert_eq!(l.normal_force(rr, -1e-9, 0.0), 0.0);
+        // damping opposes the overlap's rate of change
+        assert!(l.normal_force(rr, eq, 1.0) < 0.0 && l.normal_force(rr, eq, -1e-3) > 0.0);
+    }
+
+    #[test]
+    fn forces_and_moments_conserve_momentum_and_angular_momentum() {
+        let l = law();
+        let mut p = pair(2e-9);
+        p.x_j = [40e-6, 30e-6, -2e-6];
+        let d = norm(p.x_j);
+        p.x_j = scale(p.x_j, (55e-6 - 2e-9) / d);
+        p.v_i = [0.01, -0.02, 0.005];
+        p.v_j = [-0.03, 0.01, 0.0];
+        p.w_i = [100.0, -300.0, 50.0];
+        p.w_j = [-20.0, 10.0, 400.0];
+        let r = contact(&l, &p).unwrap();
+        // angular momentum about the origin: x_i × F_i + x_j × (−F_i) + τ_i + τ_j = 0
+        let total = add(add(cross(p.x_i, r.force_i), cross(p.x_j, scale(r.force_i, -1.0))), add(r.torque_i, r.torque_j));
+        let s = norm(r.torque_i) + norm(r.force_i) * 55e-6;
+        assert!(norm(total) < 1e-12 * s, "{total:?}");
+    }
+
+    #[test]
+    fn friction_opposes_motion_and_is_capped() {
+        let l = law();
+        let mut p = pair(5e-10);
+        p.v_i = [0.0, 1e-3, 0.0]; // slow sliding: viscous
+        let r = contact(&l, &p).unwrap();
+        assert!(r.force_i[1] < 0.0 && !r.sliding_capped);
+        assert!((r.force_i[1] + l.tangential_damping * 1e-3).abs() < 1e-15);
+        p.v_i = [0.0, 10.0, 0.0]; // fast: at the cap
+        let r = contact(&l, &p).unwrap();
+        let rr = reduced_radius(p.r_i, p.r_j);
+        assert!(r.sliding_capped && (r.force_i[1] + l.sliding_cap(rr, r.overlap)).abs() < 1e-12 * l.sliding_cap(rr, r.overlap));
+        // rolling: relative rotation about y, capped at 2 F_adh ξ
+        // (pure rolling: the contact point does not slide, a_i ω_i + a_j ω_j = 0)
+        let mut p = pair(5e-10);
+        p.w_i = [0.0, 1e6, 0.0];
+        p.w_j = [0.0, -1e6 * p.r_i / p.r_j, 0.0];
+        let r = contact(&l, &p).unwrap();
+        assert!(r.rolling_capped && !r.sliding_capped);
+        assert!((r.torque_i[1] + l.rolling_cap(rr)).abs() < 1e-6 * l.rolling_cap(rr), "{:?} cap {}", r, l.rolling_cap(rr));
+        assert!((r.torque_j[1] - l.rolling_cap(rr)).abs() < 1e-6 * l.rolling_cap(rr));
+        // twisting: about the normal, capped at G a³ / 3π
+        let mut p = pair(5e-10);
+        p.w_i = [1e6, 0.0, 0.0];
+        let r = contact(&l, &p).unwrap();
+        assert!(r.twisting_capped);
+        assert!((r.torque_i[0] + l.twisting_cap(rr, r.overlap)).abs() < 1e-12 * l.twisting_cap(rr, r.overlap));
+    }
+}
