@@ -67,6 +67,22 @@ enum What {
         #[arg(long)]
         out: std::path::PathBuf,
     },
+    /// Critical sticking speed of two equal grains against the dissipation
+    /// constant A, and the A that gives a target sticking speed.
+    Sticking {
+        #[arg(long, default_value_t = 50e-6)]
+        diameter_m: f64,
+        #[arg(long, value_delimiter = ',', default_value = "1e-10,3e-10,1e-9,3e-9,1e-8,3e-8,1e-7,3e-7")]
+        dissipation_s: Vec<f64>,
+        /// Speed the calibrated A should give (Blum & Wurm 2000).
+        #[arg(long, default_value_t = 0.17)]
+        target_m_s: f64,
+    },
+    /// Sticking speed, final overlap and energy error of two 50 µm grains against the time step.
+    CollideTimestep {
+        #[arg(long, value_delimiter = ',', default_value = "1e-10,3e-10,1e-9,3e-9,1e-8,3e-8")]
+        time_step_s: Vec<f64>,
+    },
     /// The atmosphere table of `[atmosphere]` at heights from 60 to 400 km, as JSON.
     Atmosphere,
     /// The ablation stage's integration of every grain of a separated.parquet (in --run-dir).
@@ -97,6 +113,59 @@ fn main() {
                 series.push(Series { name: label, points: pts, color: PALETTE[i % 6], dots: false });
             }
             exit_on_error(line_chart(&out, (900, 600), "Light curves", "absolute magnitude", "height (km)", &series, true));
+        }
+        What::Sticking { diameter_m, dissipation_s, target_m_s } => {
+            use dustball::dem::collide::{sticking_speed, Collision};
+            use dustball::dem::contact::ringl_urbassek::ContactLaw;
+            let base = Collision {
+                radius_i_m: 0.5 * diameter_m,
+                radius_j_m: 0.5 * diameter_m,
+                density_kg_m3: cfg.material.grain_density_kg_m3,
+                speed_m_s: 0.1,
+                impact_parameter_m: 0.0,
+                time_step_s: cfg.dem.time_step_s,
+                max_time_s: 2e-5,
+            };
+            let vcrit = |a: f64| {
+                let mut c = cfg.clone();
+                c.dem.dissipation_s = a;
+                exit_on_error(sticking_speed(&ContactLaw::new(&c), &base, 1e-5))
+            };
+            println!("| A (s) | sticking speed (m/s) |");
+            println!("|---|---|");
+            for a in dissipation_s {
+                println!("| {a:e} | {:.5} |", vcrit(a));
+            }
+            // bisection in ln A for the target speed (the speed grows with A)
+            let (mut lo, mut hi) = (1e-9f64.ln(), 1e-5f64.ln());
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if vcrit(mid.exp()) < target_m_s { lo = mid } else { hi = mid }
+            }
+            let a = (0.5 * (lo + hi)).exp();
+            println!("A giving {target_m_s} m/s for {diameter_m} m grains at dt = {:e} s: {a:.4e} s (check: {:.5} m/s)", cfg.dem.time_step_s, vcrit(a));
+        }
+        What::CollideTimestep { time_step_s } => {
+            use dustball::dem::collide::{collide, sticking_speed, Collision};
+            use dustball::dem::contact::ringl_urbassek::ContactLaw;
+            println!("| dt (s) | sticking speed (m/s) | final overlap / δ_eq − 1 (at 0.1 m/s) | elastic energy error (γ = A = 0, 1 m/s) | wall time of one sticking collision (ms) |");
+            println!("|---|---|---|---|---|");
+            for dt in time_step_s {
+                let base = Collision { radius_i_m: 25e-6, radius_j_m: 25e-6, density_kg_m3: cfg.material.grain_density_kg_m3,
+                    speed_m_s: 0.1, impact_parameter_m: 0.0, time_step_s: dt, max_time_s: 2e-5 };
+                let law = ContactLaw::new(&cfg);
+                let vc = sticking_speed(&law, &base, 1e-5).map(|v| format!("{v:.5}")).unwrap_or_else(|e| format!("unstable ({e})"));
+                let t0 = Instant::now();
+                let o = collide(&law, &base);
+                let ms = t0.elapsed().as_secs_f64() * 1e3;
+                let ov = o.map(|o| format!("{:.2e}", o.final_overlap_m / o.equilibrium_overlap_m - 1.0)).unwrap_or_else(|_| "unstable".into());
+                let mut elastic = law;
+                elastic.surface_energy = 0.0;
+                elastic.dissipation = 0.0;
+                let e = collide(&elastic, &Collision { speed_m_s: 1.0, ..base })
+                    .map(|o| format!("{:.2e}", o.kinetic_energy_ratio - 1.0)).unwrap_or_else(|_| "unstable".into());
+                println!("| {dt:e} | {vc} | {ov} | {e} | {ms:.3} |");
+            }
         }
         What::Atmosphere => {
             let t0 = Instant::now();

@@ -246,7 +246,10 @@ impl Default for Radiation {
 pub struct Dem {
     /// dt_DEM, time step (s). Default 1e-9, Sect. 4.2.3.
     pub time_step_s: f64,
-    /// A (called D in Eq. 25), viscoelastic dissipation constant (s). Default 3e-7, Sect. 4.2.3.
+    /// A (called D in Eq. 25), viscoelastic dissipation constant (s). Default 3.26e-7:
+    /// the value that gives the critical sticking speed of 0.17 m/s for two 50 µm
+    /// grains (Blum & Wurm 2000) with Eq. 25 as written and dt = 1e-9 s; the
+    /// paper's 3e-7 gives 0.133 m/s (docs/validation.md).
     pub dissipation_s: f64,
     /// η_tang, tangential damping constant (kg s⁻¹). Default 2.5e-2, Sect. 4.2.3.
     pub tangential_damping_kg_s: f64,
@@ -256,7 +259,7 @@ pub struct Dem {
 
 impl Default for Dem {
     fn default() -> Self {
-        Dem { time_step_s: 1e-9, dissipation_s: 3e-7, tangential_damping_kg_s: 2.5e-2, roll_twist_damping_factor: 0.4 }
+        Dem { time_step_s: 1e-9, dissipation_s: 3.26e-7, tangential_damping_kg_s: 2.5e-2, roll_twist_damping_factor: 0.4 }
     }
 }
 

@@ -1,4 +1,5 @@
 //! Discrete element method (Sects. 2.1, 3.2). So far: the contact kernels the
 //! aggregate builder needs (DMT adhesion, Hertz repulsion, equilibrium overlap).
 
+pub mod collide;
 pub mod contact;
