@@ -3,3 +3,4 @@
 
 pub mod collide;
 pub mod contact;
+pub mod system;

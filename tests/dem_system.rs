@@ -1,0 +1,270 @@
+//! The many-grain DEM: conservation laws, thread-count independence, the yield
+//! behaviour of sliding, twisting and rolling at their caps, clusters and
+//! chains, and the detection of an unstable time step.
+
+use dustball::config::Config;
+use dustball::dem::contact::ringl_urbassek::ContactLaw;
+use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
+use dustball::dem::system::{Dem, Grains};
+use dustball::geometry::spheres::{components, contacts};
+use rand::{RngExt, SeedableRng};
+
+const R: f64 = 25e-6;
+
+fn law() -> ContactLaw {
+    ContactLaw::new(&Config::default())
+}
+
+fn eq_distance(ri: f64, rj: f64) -> f64 {
+    let l = law();
+    ri + rj - equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(ri, rj))
+}
+
+fn small_aggregate(mass: f64, seed: u64) -> Grains {
+    let mut c = Config::default();
+    c.aggregate.mass_kg = mass;
+    c.aggregate.seed = seed;
+    c.aggregate.porosity_tolerance = 0.02;
+    let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
+    Grains::new(a.position, a.radius, 3000.0)
+}
+
+#[test]
+fn isolated_cluster_conserves_momentum_and_angular_momentum() {
+    let mut g = small_aggregate(1e-7, 3);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for i in 0..g.len() {
+        for k in 0..3 {
+            g.velocity[i][k] = 0.05 * (rng.random::<f64>() - 0.5);
+            g.angular_velocity[i][k] = 2e3 * (rng.random::<f64>() - 0.5);
+        }
+    }
+    let (p0, l0) = (g.momentum(), g.angular_momentum());
+    let scale_p: f64 = (0..g.len()).map(|i| g.mass[i] * 0.05).sum();
+    let scale_l: f64 = scale_p * 1e-3;
+    let mut dem = Dem::new(law(), g, 1e-9, 0.17);
+    dem.run(3000).unwrap();
+    let (p1, l1) = (dem.grains.momentum(), dem.grains.angular_momentum());
+    for k in 0..3 {
+        assert!((p1[k] - p0[k]).abs() < 1e-12 * scale_p, "momentum {k}: {} -> {}", p0[k], p1[k]);
+        assert!((l1[k] - l0[k]).abs() < 1e-9 * scale_l, "angular momentum {k}: {} -> {}", l0[k], l1[k]);
+    }
+    assert!(dem.counters.bonds_formed + dem.counters.bonds_broken > 0, "nothing happened: {:?}", dem.counters);
+}
+
+#[test]
+fn the_parallel_force_loop_gives_the_serial_result() {
+    let mut g = small_aggregate(1.35e-6, 1); // ~3600 grains, > 1024 pairs per chunk
+    for f in g.external_force.iter_mut() {
+        *f = [3e-7, 1e-8, 0.0];
+    }
+    let mut a = Dem::new(law(), g.clone(), 1e-9, 0.17);
+    let mut b = Dem::new(law(), g, 1e-9, 0.17);
+    a.set_parallel(false);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    a.run(300).unwrap();
+    pool.install(|| b.run(300)).unwrap();
+    assert_eq!(a.grains, b.grains);
+    assert_eq!(a.counters, b.counters);
+}
+
+/// Grain 0 bonded to a fixed grain 1 along x; locks chosen per test.
+fn bonded_pair() -> Grains {
+    let mut g = Grains::new(vec![[0.0; 3], [eq_distance(R, R), 0.0, 0.0]], vec![R, R], 3000.0);
+    g.inv_mass[1] = 0.0;
+    g.inv_inertia[1] = 0.0;
+    g
+}
+
+#[test]
+fn sliding_creeps_below_its_cap_and_yields_above() {
+    let l = law();
+    let rr = reduced_radius(R, R);
+    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
+    let cap = l.sliding_cap(rr, eq);
+    for (factor, yields) in [(0.9, false), (1.1, true)] {
+        let mut g = bonded_pair();
+        g.inv_inertia[0] = 0.0; // pure sliding
+        g.external_force[0] = [0.0, factor * cap, 0.0];
+        let mut dem = Dem::new(l, g, 1e-10, 0.17);
+        dem.run(2000).unwrap();
+        let v1 = dem.grains.velocity[0][1];
+        dem.run(2000).unwrap();
+        let v2 = dem.grains.velocity[0][1];
+        let m = dem.grains.mass[0];
+        if yields {
+            // accelerates at (F − cap)/m
+            let a = (v2 - v1) / 2e-7;
+            assert!((a / ((factor - 1.0) * cap / m) - 1.0).abs() < 0.05, "acceleration {a}");
+        } else {
+            // the viscous friction of Eq. 26 balances the load: a steady creep F/η
+            assert!((v2 - v1).abs() < 1e-6 * v2.abs(), "not steady: {v1} {v2}");
+            assert!((v2 / (factor * cap / l.tangential_damping) - 1.0).abs() < 1e-3, "creep {v2}");
+        }
+        assert_eq!(dem.counters.bonds, 1, "the bond held");
+    }
+}
+
+#[test]
+fn twisting_creeps_below_its_cap_and_yields_above() {
+    let l = law();
+    let rr = reduced_radius(R, R);
+    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
+    let cap = l.twisting_cap(rr, eq);
+    let eta = l.rotational_damping(rr);
+    for (factor, yields) in [(0.9, false), (1.1, true)] {
+        let mut g = bonded_pair();
+        g.inv_mass[0] = 0.0; // twist in place about the bond axis
+        g.external_torque[0] = [factor * cap, 0.0, 0.0];
+        let mut dem = Dem::new(l, g, 1e-10, 0.17);
+        dem.run(6000).unwrap();
+        let w1 = dem.grains.angular_velocity[0][0];
+        dem.run(3000).unwrap();
+        let w2 = dem.grains.angular_velocity[0][0];
+        let inertia = 1.0 / dem.grains.inv_inertia[0];
+        if yields {
+            let alpha = (w2 - w1) / 3e-7;
+            assert!((alpha / ((factor - 1.0) * cap / inertia) - 1.0).abs() < 0.05, "angular acceleration {alpha}");
+        } else {
+            assert!((w2 - w1).abs() < 1e-6 * w2.abs(), "not steady: {w1} {w2}, expected {}", factor * cap / eta);
+            assert!((w2 / (factor * cap / eta) - 1.0).abs() < 1e-3, "creep {w2}");
+        }
+    }
+}
+
+#[test]
+fn rolling_creeps_below_its_cap_and_yields_above() {
+    // grain 0 free to roll over the fixed grain 1 under a moment about z
+    let l = law();
+    let rr = reduced_radius(R, R);
+    let cap = l.rolling_cap(rr);
+    let mut rates = vec![];
+    for factor in [0.9, 1.1] {
+        let mut g = bonded_pair();
+        g.external_torque[0] = [0.0, 0.0, factor * cap];
+        let mut dem = Dem::new(l, g, 1e-10, 0.17);
+        dem.run(4000).unwrap();
+        let w1 = dem.grains.angular_velocity[0][2];
+        dem.run(4000).unwrap();
+        let w2 = dem.grains.angular_velocity[0][2];
+        rates.push((w1, w2));
+        assert_eq!(dem.counters.bonds, 1, "the bond held");
+    }
+    // below the cap: the creep ω = M/η_roll of Eq. 29's viscous branch (the
+    // rolling grain's translation, held by the sliding friction, settles slowly)
+    let eta = l.rotational_damping(rr);
+    let (b1, b2) = rates[0];
+    let creep = 0.9 * cap / eta;
+    eprintln!("rolling: below {b1} {b2} (creep {creep}), above {:?}", rates[1]);
+    assert!((b2 / creep - 1.0).abs() < 0.03 && (b2 - b1).abs() < 0.05 * b2, "below the cap: {b1} {b2} vs creep {creep}");
+    // above the cap the rolling moment saturates: the grain rolls over the fixed one
+    // with angular acceleration (M − cap)/(I + m R²) = (M − cap)/(1.4 m R²)
+    let (a1, a2) = rates[1];
+    let m = 3000.0 * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    let expect = 0.1 * cap / (1.4 * m * R * R);
+    let alpha = (a2 - a1) / 4e-7;
+    assert!((alpha / expect - 1.0).abs() < 0.1, "above the cap: angular acceleration {alpha} vs {expect}");
+}
+
+#[test]
+fn twenty_grains_piled_into_one_compressed_cluster_relax_without_blowing_up() {
+    // 20 sites of a cubic lattice, spaced so that every contact is compressed to
+    // twice its equilibrium overlap: many stiff simultaneous contacts
+    let l = law();
+    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(R, R));
+    let a = 2.0 * R - 2.0 * eq;
+    let mut pos = vec![];
+    'fill: for x in 0..3 {
+        for y in 0..3 {
+            for z in 0..3 {
+                if pos.len() == 20 {
+                    break 'fill;
+                }
+                pos.push([x as f64 * a, y as f64 * a, z as f64 * a]);
+            }
+        }
+    }
+    let g = Grains::new(pos, vec![R; 20], 3000.0);
+    let mut dem = Dem::new(l, g, 1e-9, 0.17);
+    let bonds0 = dem.counters.bonds;
+    assert!(bonds0 >= 27, "{bonds0} contacts");
+    let p0 = dem.grains.momentum();
+    dem.run(200_000).unwrap();
+    let c = contacts(&dem.grains.position, &dem.grains.radius);
+    let comp = components(20, &c);
+    assert!(comp.iter().all(|&x| x == 0), "the pile fell apart: {comp:?} {:?}", dem.counters);
+    // relaxed: every overlap close to δ_eq, the motion damped out
+    let worst = c.iter().map(|x| (x.2 / eq - 1.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.05, "overlaps not relaxed: worst {worst}");
+    let scale = 20.0 * eq * dustball::dem::contact::adhesion_force(l.surface_energy, R / 2.0);
+    let ke = dem.grains.kinetic_energy();
+    assert!(ke < 1e-2 * scale, "still moving: kinetic energy {ke} J, bond energy scale {scale} J");
+    let p1 = dem.grains.momentum();
+    assert!((0..3).all(|k| (p1[k] - p0[k]).abs() < 1e-20));
+}
+
+#[test]
+fn grains_sent_together_below_the_sticking_speed_mostly_stick() {
+    // 20 grains converging at 0.03 m/s: sub-critical collisions make bonds, but
+    // impacts of third grains also break some (the paper's Sect. 4.3.4 mechanism)
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let mut pos = vec![];
+    while pos.len() < 20 {
+        let p = [(rng.random::<f64>() - 0.5) * 1.6e-4, (rng.random::<f64>() - 0.5) * 1.6e-4, (rng.random::<f64>() - 0.5) * 1.6e-4];
+        if pos.iter().all(|q: &[f64; 3]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt() > 2.2 * R) {
+            pos.push(p);
+        }
+    }
+    let mut g = Grains::new(pos, vec![R; 20], 3000.0);
+    for i in 0..20 {
+        let p = g.position[i];
+        let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        g.velocity[i] = [-0.03 * p[0] / d, -0.03 * p[1] / d, -0.03 * p[2] / d];
+        g.external_force[i] = [-2e-9 * p[0] / d, -2e-9 * p[1] / d, -2e-9 * p[2] / d];
+    }
+    let mut dem = Dem::new(law(), g, 1e-9, 0.17);
+    dem.run(1_000_000).unwrap();
+    let c = contacts(&dem.grains.position, &dem.grains.radius);
+    let comp = components(20, &c);
+    let largest = (0..20).map(|k| comp.iter().filter(|&&x| x == k).count()).max().unwrap();
+    let k = dem.counters;
+    assert!(largest >= 15, "largest piece {largest} of 20: {k:?}");
+    assert_eq!(k.bonds, c.len() as u64, "bond count agrees with the geometry");
+    assert_eq!(k.bonds_formed - k.bonds_broken, k.bonds);
+    assert_eq!(k.supercritical_collisions, 0);
+}
+
+#[test]
+fn a_grain_landing_on_a_bonded_chain() {
+    let d = eq_distance(R, R);
+    for (speed, stick) in [(0.05, true), (5.0, false)] {
+        let mut pos: Vec<[f64; 3]> = (0..5).map(|k| [k as f64 * d, 0.0, 0.0]).collect();
+        pos.push([2.0 * d, 2.0 * R + 1e-9, 0.0]);
+        let mut g = Grains::new(pos, vec![R; 6], 3000.0);
+        g.velocity[5] = [0.0, -speed, 0.0];
+        let mut dem = Dem::new(law(), g, 1e-10, 0.17);
+        assert_eq!(dem.counters.bonds, 4);
+        dem.run(60_000).unwrap();
+        let k = dem.counters;
+        if stick {
+            assert_eq!((k.bonds, k.subcritical_collisions, k.bonds_broken), (5, 1, 0), "{k:?}");
+        } else {
+            assert!(k.supercritical_collisions >= 1, "{k:?}");
+            assert!(k.bonds < 5 || k.bonds_broken > 0, "a 5 m/s impact should not simply stick: {k:?}");
+        }
+        // the chain's momentum is the incoming grain's
+        let p = dem.grains.momentum();
+        assert!((p[1] + dem.grains.mass[5] * speed).abs() < 1e-9 * dem.grains.mass[5] * speed);
+    }
+}
+
+#[test]
+fn an_unstable_time_step_is_detected_and_named() {
+    let mut g = Grains::new(vec![[0.0; 3], [2.0 * R + 1e-9, 0.0, 0.0]], vec![R, R], 3000.0);
+    g.velocity[0] = [10.0, 0.0, 0.0];
+    let mut dem = Dem::new(law(), g, 2e-7, 0.17);
+    let e = dem.run(100).unwrap_err();
+    assert_eq!(e.exit_code(), 3);
+    let msg = e.to_string();
+    assert!(msg.contains("time step 0.0000002 s") && msg.contains("grains 0 and 1"), "{msg}");
+}
