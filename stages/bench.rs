@@ -83,6 +83,13 @@ enum What {
         #[arg(long, value_delimiter = ',', default_value = "1e-10,3e-10,1e-9,3e-9,1e-8,3e-8")]
         time_step_s: Vec<f64>,
     },
+    /// The many-grain DEM under a constant aerodynamic load (free-stream drag at
+    /// the initial height on every grain): the loose draconid96 aggregate and a
+    /// compacted one (close-packed ball, 12 contacts per inner grain).
+    Dem {
+        #[arg(long, default_value_t = 1000)]
+        steps: u64,
+    },
     /// The atmosphere table of `[atmosphere]` at heights from 60 to 400 km, as JSON.
     Atmosphere,
     /// The ablation stage's integration of every grain of a separated.parquet (in --run-dir).
@@ -167,6 +174,7 @@ fn main() {
                 println!("| {dt:e} | {vc} | {ov} | {e} | {ms:.3} |");
             }
         }
+        What::Dem { steps } => dem_bench(&cfg, steps),
         What::Atmosphere => {
             let t0 = Instant::now();
             let table = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));
@@ -313,6 +321,73 @@ fn ablation_accuracy(cfg: &dustball::Config, reference: &std::path::Path, rtols:
                 per * 1e6,
                 t.budget.mechanical_residual(),
                 t.budget.thermal_residual()
+            );
+        }
+    }
+}
+
+fn dem_bench(cfg: &dustball::Config, steps: u64) {
+    use dustball::dem::contact::ringl_urbassek::ContactLaw;
+    use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
+    use dustball::dem::system::{Dem, Grains};
+    let law = ContactLaw::new(cfg);
+    let air = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));
+    let rho_a = air.density(cfg.trajectory.initial_height_m);
+    let v0 = cfg.trajectory.initial_speed_m_s;
+    let load = |g: &mut Grains| {
+        for i in 0..g.len() {
+            let f = cfg.flow.drag_coefficient * std::f64::consts::PI * g.radius[i] * g.radius[i] * rho_a * v0 * v0;
+            g.external_force[i] = [f, 0.0, 0.0];
+        }
+    };
+    let t0 = Instant::now();
+    let agg = exit_on_error(dustball::aggregate::build(cfg, &|_, _| {}));
+    eprintln!("loose aggregate built in {:.2} s", t0.elapsed().as_secs_f64());
+    let mut loose = Grains::new(agg.position, agg.radius, cfg.material.grain_density_kg_m3);
+    load(&mut loose);
+    // a close-packed (fcc) ball of equal grains at the equilibrium distance
+    let r = 30e-6;
+    let a = 2.0 * r - equilibrium_overlap(law.surface_energy, law.effective_modulus, reduced_radius(r, r));
+    let cube = a * std::f64::consts::SQRT_2; // fcc cube edge for nearest-neighbour distance a
+    let n_target = loose.len();
+    let ball_r = cube * (n_target as f64 / (4.0 * 4.0 / 3.0 * std::f64::consts::PI)).cbrt();
+    let mut pos = vec![];
+    let m = (ball_r / cube).ceil() as i64 + 1;
+    for ix in -m..=m {
+        for iy in -m..=m {
+            for iz in -m..=m {
+                for b in [[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]] {
+                    let p = [(ix as f64 + b[0]) * cube, (iy as f64 + b[1]) * cube, (iz as f64 + b[2]) * cube];
+                    if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() < ball_r {
+                        pos.push(p);
+                    }
+                }
+            }
+        }
+    }
+    let n = pos.len();
+    let mut dense = Grains::new(pos, vec![r; n], cfg.material.grain_density_kg_m3);
+    load(&mut dense);
+    println!("| aggregate | grains | contacts per grain | threads | steps | wall time (s) | grain-steps per second | per core |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (name, g) in [("draconid96 (loose, porosity 0.90)", &loose), ("close-packed ball", &dense)] {
+        let mut base = 0.0;
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            let mut dem = Dem::new(law, g.clone(), cfg.dem.time_step_s, 0.17);
+            let contacts_per_grain = 2.0 * dem.counters.bonds as f64 / g.len() as f64;
+            let t0 = Instant::now();
+            exit_on_error(pool.install(|| dem.run(steps)));
+            let wall = t0.elapsed().as_secs_f64();
+            let rate = g.len() as f64 * steps as f64 / wall;
+            if threads == 1 {
+                base = rate;
+            }
+            println!(
+                "| {name} | {} | {contacts_per_grain:.2} | {threads} | {steps} | {wall:.3} | {rate:.3e} | {:.3e} (speed-up {:.2}) |",
+                g.len(),
+                rate / threads as f64,
+                rate / base
             );
         }
     }

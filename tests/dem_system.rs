@@ -263,6 +263,7 @@ fn an_unstable_time_step_is_detected_and_named() {
     let mut g = Grains::new(vec![[0.0; 3], [2.0 * R + 1e-9, 0.0, 0.0]], vec![R, R], 3000.0);
     g.velocity[0] = [10.0, 0.0, 0.0];
     let mut dem = Dem::new(law(), g, 2e-7, 0.17);
+    dem.check_interval = 1;
     let e = dem.run(100).unwrap_err();
     assert_eq!(e.exit_code(), 3);
     let msg = e.to_string();

@@ -160,14 +160,15 @@ pub fn contact(law: &ContactLaw, p: &Pair) -> Option<ContactResult> {
     // sliding, Eq. 26, along the relative tangential velocity of the contact point
     let v_c = add(v_rel, cross(add(scale(p.w_i, a_i), scale(p.w_j, a_j)), n));
     let v_t = sub(v_c, scale(n, dot(v_c, n)));
-    let vt = norm(v_t);
+    let vt2 = dot(v_t, v_t);
     let mut torque_i = [0.0; 3];
     let mut torque_j = [0.0; 3];
-    if vt > 0.0 {
+    if vt2 > 0.0 {
+        // compare squares: the square root is needed only at the cap
         let cap = law.sliding_cap(r_red, overlap);
-        let mag = law.tangential_damping * vt;
-        res.sliding_capped = mag > cap;
-        let f_t = scale(v_t, -mag.min(cap) / vt);
+        let eta = law.tangential_damping;
+        res.sliding_capped = eta * eta * vt2 > cap * cap;
+        let f_t = if res.sliding_capped { scale(v_t, -cap / vt2.sqrt()) } else { scale(v_t, -eta) };
         force = add(force, f_t);
         // friction acts at the contact point: a_i n̂ from i, −a_j n̂ from j (force −f_t)
         torque_i = cross(scale(n, a_i), f_t);
@@ -179,17 +180,17 @@ pub fn contact(law: &ContactLaw, p: &Pair) -> Option<ContactResult> {
     let w_ro = sub(w_rel, w_tw);
     let eta = law.rotational_damping(r_red);
     let mut m_rot = [0.0; 3];
-    let tw = norm(w_tw);
-    if tw > 0.0 {
+    let tw2 = dot(w_tw, w_tw);
+    if tw2 > 0.0 {
         let cap = law.twisting_cap(r_red, overlap);
-        res.twisting_capped = eta * tw > cap;
-        m_rot = add(m_rot, scale(w_tw, -(eta * tw).min(cap) / tw));
+        res.twisting_capped = eta * eta * tw2 > cap * cap;
+        m_rot = add(m_rot, if res.twisting_capped { scale(w_tw, -cap / tw2.sqrt()) } else { scale(w_tw, -eta) });
     }
-    let ro = norm(w_ro);
-    if ro > 0.0 {
+    let ro2 = dot(w_ro, w_ro);
+    if ro2 > 0.0 {
         let cap = law.rolling_cap(r_red);
-        res.rolling_capped = eta * ro > cap;
-        m_rot = add(m_rot, scale(w_ro, -(eta * ro).min(cap) / ro));
+        res.rolling_capped = eta * eta * ro2 > cap * cap;
+        m_rot = add(m_rot, if res.rolling_capped { scale(w_ro, -cap / ro2.sqrt()) } else { scale(w_ro, -eta) });
     }
     res.force_i = force;
     res.torque_i = add(torque_i, m_rot);
