@@ -12,7 +12,7 @@ BIN := target/release
 CFG := --config $(CONFIG) --scene $(SCENE)
 SETS ?=
 OBSERVED ?= data/observations/$(SCENE)_synthetic.csv
-STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-config dustball-bench
+STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-collide dustball-config dustball-bench
 
 .PHONY: all aggregate entry ablate fit test bench build clean FORCE
 
@@ -58,6 +58,9 @@ bench: build
 	$(BIN)/dustball-bench $(CFG) ablation-accuracy
 	$(MAKE) ablate SCENE=draconid96
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 --run-dir runs/draconid96 ablation
+	$(BIN)/dustball-bench $(CFG) sticking
+	$(BIN)/dustball-bench $(CFG) collide-timestep
+	$(BIN)/dustball-bench --config $(CONFIG) dem
 
 clean:
 	rm -rf runs
