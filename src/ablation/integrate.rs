@@ -43,6 +43,24 @@ pub struct Settings {
     pub track_direction: [f64; 3],
 }
 
+impl Settings {
+    /// The settings of `[ablation]`; `distance_m` runs from (0, 0, h0) along v̂0.
+    pub fn from_config(cfg: &crate::Config) -> Self {
+        let a = &cfg.ablation;
+        Settings {
+            rtol: a.rtol,
+            output_interval_s: a.output_interval_s,
+            final_mass_fraction: a.final_mass_fraction,
+            min_height_m: a.min_height_m,
+            max_time_s: a.max_time_s,
+            min_speed_m_s: a.min_speed_m_s,
+            end_luminosity_fraction: a.end_luminosity_fraction,
+            track_origin_m: [0.0, 0.0, cfg.trajectory.initial_height_m],
+            track_direction: crate::trajectory::entry_direction(&cfg.trajectory),
+        }
+    }
+}
+
 /// Why a grain's integration ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EndReason {

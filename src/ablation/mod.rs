@@ -13,7 +13,7 @@ use crate::entry::{read_separated, Separated};
 use crate::error::{Error, Result};
 use crate::io::schema::{SEPARATED, TRACKS};
 use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
-use crate::trajectory::{entry_direction, Earth};
+use crate::trajectory::Earth;
 use grain::{Env, GrainModel};
 use rayon::prelude::*;
 use std::path::Path;
@@ -28,18 +28,7 @@ pub fn simulate(cfg: &Config, sep: &Separated, air: &AtmosphereTable, progress: 
     let model = GrainModel::new(cfg);
     let earth = Earth::new(&cfg.trajectory);
     let env = Env { model: &model, air, earth: &earth };
-    let a = &cfg.ablation;
-    let set = Settings {
-        rtol: a.rtol,
-        output_interval_s: a.output_interval_s,
-        final_mass_fraction: a.final_mass_fraction,
-        min_height_m: a.min_height_m,
-        max_time_s: a.max_time_s,
-        min_speed_m_s: a.min_speed_m_s,
-        end_luminosity_fraction: a.end_luminosity_fraction,
-        track_origin_m: [0.0, 0.0, cfg.trajectory.initial_height_m],
-        track_direction: entry_direction(&cfg.trajectory),
-    };
+    let set = Settings::from_config(cfg);
     (0..sep.len())
         .into_par_iter()
         .map(|i| {

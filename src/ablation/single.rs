@@ -10,18 +10,7 @@ use crate::trajectory::{entry_direction, straight_line_distance_to_height, Earth
 
 /// The run settings of `[ablation]` with another output interval.
 pub fn settings(cfg: &Config, output_interval_s: f64) -> Settings {
-    let a = &cfg.ablation;
-    Settings {
-        rtol: a.rtol,
-        output_interval_s,
-        final_mass_fraction: a.final_mass_fraction,
-        min_height_m: a.min_height_m,
-        max_time_s: a.max_time_s,
-        min_speed_m_s: a.min_speed_m_s,
-        end_luminosity_fraction: a.end_luminosity_fraction,
-        track_origin_m: [0.0, 0.0, cfg.trajectory.initial_height_m],
-        track_direction: entry_direction(&cfg.trajectory),
-    }
+    Settings { output_interval_s, ..Settings::from_config(cfg) }
 }
 
 /// A grain on the undecelerated line of `[trajectory]` at `height_m`, moving at `speed_m_s`.
