@@ -376,6 +376,7 @@ fn dem_bench(cfg: &dustball::Config, steps: u64) {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
             let mut dem = Dem::new(law, g.clone(), cfg.dem.time_step_s, 0.17);
             let contacts_per_grain = 2.0 * dem.counters.bonds as f64 / g.len() as f64;
+            eprintln!("{name}: {} neighbour pairs, {} contacts", dem.pair_count(), dem.counters.bonds);
             let t0 = Instant::now();
             exit_on_error(pool.install(|| dem.run(steps)));
             let wall = t0.elapsed().as_secs_f64();

@@ -198,6 +198,11 @@ impl Dem {
         d
     }
 
+    /// Pairs in the neighbour list.
+    pub fn pair_count(&self) -> usize {
+        self.pairs.len()
+    }
+
     /// Serial loops instead of rayon (gives the same result).
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel;

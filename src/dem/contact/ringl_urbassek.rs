@@ -139,6 +139,7 @@ pub struct ContactResult {
 }
 
 /// Eqs. 24–29 for one pair; `None` if the grains do not overlap.
+#[inline]
 pub fn contact(law: &ContactLaw, p: &Pair) -> Option<ContactResult> {
     let d_vec = sub(p.x_j, p.x_i);
     let d = norm(d_vec);
