@@ -118,7 +118,8 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
     let n = lc.time_s.len();
     let mut out = Products { lightcurve: lc, ..Default::default() };
     let by_k = index_by_time(tracks, k0, n);
-    let at_k = |_: &[Track], k: usize| by_k[k - k0].iter().map(|&(g, i)| (g as usize, i as usize));
+    // the samples at local output index k
+    let at_k = |k: usize| by_k[k].iter().map(|&(g, i)| (g as usize, i as usize));
 
     // brightest and leading grains per output time
     let mut brightest: Vec<Option<(usize, usize)>> = vec![None; n];
@@ -126,7 +127,7 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
     for k in 0..n {
         let mut best: Option<(usize, usize, f64)> = None;
         let mut lead: Option<(usize, usize, f64)> = None;
-        for (g, i) in at_k(tracks, k0 + k) {
+        for (g, i) in at_k(k) {
             let l = tracks[g].luminosity_W[i];
             if l > 0.0 && best.map(|b| l > b.2).unwrap_or(true) {
                 best = Some((g, i, l));
@@ -193,7 +194,7 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
                 continue;
             }
             let mut bins = vec![0.0; nb];
-            for (g, i) in at_k(tracks, k0 + k) {
+            for (g, i) in at_k(k) {
                 let l = tracks[g].luminosity_W[i];
                 if l > 0.0 {
                     let b = ((tracks[g].height_m[i] / dh).floor() as i64 - b0).clamp(0, nb as i64 - 1) as usize;
@@ -222,7 +223,7 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
         }
         let s_lead = tracks[gl].distance_m[il];
         let mut bins: Vec<f64> = vec![];
-        for (g, i) in at_k(tracks, k0 + k) {
+        for (g, i) in at_k(k) {
             let l = tracks[g].luminosity_W[i];
             if l > 0.0 {
                 let b = ((s_lead - tracks[g].distance_m[i]) / p.trail_bin_m).floor().max(0.0) as usize;
@@ -247,7 +248,7 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
     // wake length: behind the leading luminous grain, the distance that holds
     // `wake_light_fraction` of the light
     for k in 0..n {
-        let mut lit: Vec<(f64, f64, f64)> = at_k(tracks, k0 + k)
+        let mut lit: Vec<(f64, f64, f64)> = at_k(k)
             .filter(|&(g, i)| tracks[g].luminosity_W[i] > 0.0)
             .map(|(g, i)| (tracks[g].distance_m[i], tracks[g].luminosity_W[i], tracks[g].height_m[i]))
             .collect();
