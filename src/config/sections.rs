@@ -195,6 +195,11 @@ impl Default for Trajectory {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Flow {
+    /// The flow model: "free-molecular" (collisionless test-particle Monte Carlo,
+    /// the exact free-molecular limit) or "shadowed-free-stream" (Eqs. 30–31 per
+    /// grain times its unshadowed cross-section, the cheap model). Default
+    /// "free-molecular".
+    pub solver: FlowSolver,
     /// Γ, drag coefficient of a free grain, Eq. 30 (–). Default 1, Sect. 5.
     pub drag_coefficient: f64,
     /// Λ, heat-transfer coefficient of a free grain, Eq. 31 (–). Default 1, Sect. 5.
@@ -207,17 +212,46 @@ pub struct Flow {
     pub molecules: u64,
     /// Seed of the flow solver's random numbers. Default 2.
     pub seed: u64,
+    /// Independent batches of molecules: the statistical errors are batch means,
+    /// and the result is the same for any thread count (–). Default 32.
+    pub batches: u32,
+    /// A molecule still inside the aggregate after this many reflections is
+    /// dropped and counted as trapped (–). Default 10000.
+    pub max_reflections: u32,
+    /// Rays per grain of the shadow quadrature of "shadowed-free-stream" (–). Default 64.
+    pub shadow_rays_per_grain: u32,
+}
+
+/// Flow model of `flow.solver`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FlowSolver {
+    FreeMolecular,
+    ShadowedFreeStream,
+}
+
+impl FlowSolver {
+    pub fn name(&self) -> &'static str {
+        match self {
+            FlowSolver::FreeMolecular => "free-molecular",
+            FlowSolver::ShadowedFreeStream => "shadowed-free-stream",
+        }
+    }
 }
 
 impl Default for Flow {
     fn default() -> Self {
         Flow {
+            solver: FlowSolver::FreeMolecular,
             drag_coefficient: 1.0,
             heat_transfer_coefficient: 1.0,
             domain_size_m: 0.1,
             front_distance_m: 1e-3,
             molecules: 2_000_000,
             seed: 2,
+            batches: 32,
+            max_reflections: 10_000,
+            shadow_rays_per_grain: 64,
         }
     }
 }

@@ -145,6 +145,22 @@ impl Config {
         if f.molecules == 0 {
             return Err(Error::value("flow.molecules", 0, "must be >= 1"));
         }
+        if !(2..=4096).contains(&f.batches) {
+            return Err(Error::value("flow.batches", f.batches, "must lie in [2, 4096]"));
+        }
+        if f.molecules < f.batches as u64 {
+            return Err(Error::value(
+                "flow.molecules",
+                f.molecules,
+                &format!("must be at least flow.batches = {}", f.batches),
+            ));
+        }
+        if f.max_reflections == 0 {
+            return Err(Error::value("flow.max_reflections", 0, "must be >= 1"));
+        }
+        if f.shadow_rays_per_grain == 0 {
+            return Err(Error::value("flow.shadow_rays_per_grain", 0, "must be >= 1"));
+        }
 
         let r = &self.radiation;
         if r.rays_per_grain == 0 {

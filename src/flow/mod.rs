@@ -1,0 +1,215 @@
+//! The stationary flow solution of the coupling loop (Sects. 3.1 and 3.3):
+//! aerodynamic force and convective heat per grain, for a free stream along +x
+//! (the moving frame of Sect. 3.4.2).
+//!
+//! Models, chosen by `flow.solver`:
+//! - `free-molecular`: collisionless test-particle Monte Carlo
+//!   ([`free_molecular`]) — the exact free-molecular limit, with multiple
+//!   diffuse reflections inside the porous aggregate;
+//! - `shadowed-free-stream`: Eqs. 30–31 per grain times its unshadowed
+//!   cross-section fraction ([`shadowed`]) — the cheap model.
+//!
+//! The gas is N2 (Sect. 3.1.2). Taken from the atmosphere, its number density
+//! is ρ_a / m_N2, so that the mass, momentum and energy fluxes — what the loads
+//! scale with — are those of the real air (docs/model.md).
+
+pub mod analytic;
+pub mod free_molecular;
+pub mod maxwell;
+pub mod shadowed;
+
+use crate::atmosphere::AirState;
+use crate::config;
+use crate::constants::{ATOMIC_MASS_UNIT, BOLTZMANN};
+use crate::error::{Error, Result};
+use crate::geometry::grid::SphereGrid;
+use std::f64::consts::PI;
+
+/// Mass of an N2 molecule (kg).
+pub const N2_MOLECULAR_MASS_KG: f64 = 28.0134 * ATOMIC_MASS_UNIT;
+
+/// The undisturbed gas: a Maxwellian drifting along +x.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeStream {
+    pub speed_m_s: f64,
+    pub number_density_m3: f64,
+    pub temperature_K: f64,
+    pub molecular_mass_kg: f64,
+}
+
+impl FreeStream {
+    /// N2 at the air's mass density and temperature.
+    pub fn from_air(air: &AirState, speed_m_s: f64) -> Self {
+        FreeStream {
+            speed_m_s,
+            number_density_m3: air.density_kg_m3 / N2_MOLECULAR_MASS_KG,
+            temperature_K: air.temperature_K,
+            molecular_mass_kg: N2_MOLECULAR_MASS_KG,
+        }
+    }
+
+    /// N2 at the given number density.
+    pub fn n2(speed_m_s: f64, number_density_m3: f64, temperature_K: f64) -> Self {
+        FreeStream { speed_m_s, number_density_m3, temperature_K, molecular_mass_kg: N2_MOLECULAR_MASS_KG }
+    }
+
+    /// The free stream with speed ratio `s` at temperature T.
+    pub fn with_speed_ratio(s: f64, number_density_m3: f64, temperature_K: f64) -> Self {
+        let c = (2.0 * BOLTZMANN * temperature_K / N2_MOLECULAR_MASS_KG).sqrt();
+        Self::n2(s * c, number_density_m3, temperature_K)
+    }
+
+    pub fn density(&self) -> f64 {
+        self.number_density_m3 * self.molecular_mass_kg
+    }
+
+    /// c = √(2kT/m).
+    pub fn most_probable_speed(&self) -> f64 {
+        (2.0 * BOLTZMANN * self.temperature_K / self.molecular_mass_kg).sqrt()
+    }
+
+    /// s = U / c.
+    pub fn speed_ratio(&self) -> f64 {
+        self.speed_m_s / self.most_probable_speed()
+    }
+
+    /// ½ρU² (Pa).
+    pub fn dynamic_pressure(&self) -> f64 {
+        0.5 * self.density() * self.speed_m_s * self.speed_m_s
+    }
+
+    /// ½ρU³ (W m⁻²).
+    pub fn energy_flux(&self) -> f64 {
+        self.dynamic_pressure() * self.speed_m_s
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        for (k, v) in [
+            ("speed_m_s", self.speed_m_s),
+            ("number_density_m3", self.number_density_m3),
+            ("temperature_K", self.temperature_K),
+            ("molecular_mass_kg", self.molecular_mass_kg),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::Usage(format!("free stream {k} = {v}: must be a finite number > 0")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-grain loads of one stationary flow solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowSolution {
+    pub solver: config::FlowSolver,
+    pub free_stream: FreeStream,
+    pub force_N: Vec<[f64; 3]>,
+    /// One standard error of each force component (N).
+    pub force_err_N: Vec<[f64; 3]>,
+    /// Net heat flux into the grain (W).
+    pub heat_W: Vec<f64>,
+    pub heat_err_W: Vec<f64>,
+    /// Molecule–grain interactions on each grain (free-molecular), or rays
+    /// that reached it unshadowed (shadowed-free-stream).
+    pub hits: Vec<u64>,
+    pub total_force_N: [f64; 3],
+    pub total_force_err_N: [f64; 3],
+    pub total_heat_W: f64,
+    pub total_heat_err_W: f64,
+    /// Simulated molecules (or shadow rays).
+    pub molecules: u64,
+    /// Molecule–grain interactions in all (or shadow rays traced).
+    pub interactions: u64,
+    /// Molecules still inside after `flow.max_reflections` reflections.
+    pub trapped: u64,
+    pub wall_time_s: f64,
+}
+
+impl FlowSolution {
+    /// The same solution for another free stream. Exact (collisionless flow)
+    /// for a change of density, and for a change of speed at the same speed
+    /// ratio and wall-to-gas temperature ratio: forces scale with ρU², heats
+    /// with ρU³. For small changes at fixed temperatures the error is of the
+    /// order of the loads' sensitivity to s and T_w/T∞ (small at s ≫ 1).
+    pub fn rescaled(&self, to: &FreeStream) -> FlowSolution {
+        let from = &self.free_stream;
+        let rho = to.density() / from.density();
+        let u = to.speed_m_s / from.speed_m_s;
+        let kf = rho * u * u;
+        let kq = kf * u;
+        let sf = |v: &[f64; 3]| [v[0] * kf, v[1] * kf, v[2] * kf];
+        FlowSolution {
+            solver: self.solver,
+            free_stream: *to,
+            force_N: self.force_N.iter().map(sf).collect(),
+            force_err_N: self.force_err_N.iter().map(sf).collect(),
+            heat_W: self.heat_W.iter().map(|q| q * kq).collect(),
+            heat_err_W: self.heat_err_W.iter().map(|q| q * kq).collect(),
+            hits: self.hits.clone(),
+            total_force_N: sf(&self.total_force_N),
+            total_force_err_N: sf(&self.total_force_err_N),
+            total_heat_W: self.total_heat_W * kq,
+            total_heat_err_W: self.total_heat_err_W * kq,
+            molecules: self.molecules,
+            interactions: self.interactions,
+            trapped: self.trapped,
+            wall_time_s: 0.0,
+        }
+    }
+
+    /// Drag coefficient referred to ½ρU² A (A a projected area).
+    pub fn drag_coefficient(&self, area_m2: f64) -> f64 {
+        self.total_force_N[0] / (self.free_stream.dynamic_pressure() * area_m2)
+    }
+
+    /// Heat-transfer coefficient referred to ½ρU³ A.
+    pub fn heat_transfer_coefficient(&self, area_m2: f64) -> f64 {
+        self.total_heat_W / (self.free_stream.energy_flux() * area_m2)
+    }
+}
+
+/// Solves the flow with the model of `flow.solver`.
+pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+    fs.validate()?;
+    if wall_temperature_K.len() != grid.len() {
+        return Err(Error::Usage(format!(
+            "{} wall temperatures for {} grains",
+            wall_temperature_K.len(),
+            grid.len()
+        )));
+    }
+    if let Some(t) = wall_temperature_K.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+        return Err(Error::Usage(format!("wall temperature {t} K: must be a finite number > 0")));
+    }
+    match cfg.solver {
+        config::FlowSolver::FreeMolecular => free_molecular::FreeMolecular::from_config(cfg).solve(grid, wall_temperature_K, fs),
+        config::FlowSolver::ShadowedFreeStream => Ok(shadowed::ShadowedFreeStream::from_config(cfg).solve(grid, fs)),
+    }
+}
+
+/// Projected area (m²) of the union of spheres seen along +x, by a
+/// `resolution`² grid of rays over the bounding rectangle (cell-centred).
+pub fn projected_area(grid: &SphereGrid, resolution: usize) -> f64 {
+    use rayon::prelude::*;
+    let (lo, hi) = grid.bounds();
+    let (dy, dz) = ((hi[1] - lo[1]) / resolution as f64, (hi[2] - lo[2]) / resolution as f64);
+    let x0 = lo[0] - grid.cell_size();
+    let hits: usize = (0..resolution)
+        .into_par_iter()
+        .map(|iy| {
+            let y = lo[1] + (iy as f64 + 0.5) * dy;
+            (0..resolution)
+                .filter(|&iz| {
+                    let z = lo[2] + (iz as f64 + 0.5) * dz;
+                    grid.first_hit([x0, y, z], [1.0, 0.0, 0.0], crate::geometry::grid::NO_SPHERE).is_some()
+                })
+                .count()
+        })
+        .sum();
+    hits as f64 * dy * dz
+}
+
+/// Projected area of one sphere.
+pub fn sphere_area(radius_m: f64) -> f64 {
+    PI * radius_m * radius_m
+}
