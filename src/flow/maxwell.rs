@@ -87,25 +87,35 @@ pub fn diffuse_velocity<R: Rng + ?Sized>(n: [f64; 3], sigma: f64, rng: &mut R) -
     ]
 }
 
-/// A cosine-law (Lambertian) unit direction about the outward unit normal n.
+/// A uniform point of the unit disc (rejection from the square: no trigonometry).
+#[inline]
+pub fn unit_disc<R: Rng + ?Sized>(rng: &mut R) -> (f64, f64, f64) {
+    loop {
+        let a = 2.0 * rng.random::<f64>() - 1.0;
+        let b = 2.0 * rng.random::<f64>() - 1.0;
+        let q = a * a + b * b;
+        if q < 1.0 {
+            return (a, b, q);
+        }
+    }
+}
+
+/// A cosine-law (Lambertian) unit direction about the outward unit normal n
+/// (Malley's method: a uniform point of the disc lifted to the hemisphere).
 #[inline]
 pub fn cosine_direction<R: Rng + ?Sized>(n: [f64; 3], rng: &mut R) -> [f64; 3] {
-    let u1 = rng.random::<f64>();
-    let phi = 2.0 * PI * rng.random::<f64>();
-    let st = u1.sqrt();
-    let ct = (1.0 - u1).sqrt();
+    let (a, b, q) = unit_disc(rng);
+    let ct = (1.0 - q).max(0.0).sqrt();
     let (t1, t2) = tangent_basis(n);
-    let (a, b) = (st * phi.cos(), st * phi.sin());
     [ct * n[0] + a * t1[0] + b * t2[0], ct * n[1] + a * t1[1] + b * t2[1], ct * n[2] + a * t1[2] + b * t2[2]]
 }
 
-/// A uniformly random unit vector.
+/// A uniformly random unit vector (Marsaglia 1972).
 #[inline]
 pub fn uniform_direction<R: Rng + ?Sized>(rng: &mut R) -> [f64; 3] {
-    let z = 2.0 * rng.random::<f64>() - 1.0;
-    let phi = 2.0 * PI * rng.random::<f64>();
-    let s = (1.0 - z * z).max(0.0).sqrt();
-    [s * phi.cos(), s * phi.sin(), z]
+    let (a, b, q) = unit_disc(rng);
+    let f = 2.0 * (1.0 - q).max(0.0).sqrt();
+    [a * f, b * f, 1.0 - 2.0 * q]
 }
 
 /// Rotational energy (J) of a diatomic molecule with two rotational degrees of

@@ -17,6 +17,7 @@ pub mod analytic;
 pub mod free_molecular;
 pub mod maxwell;
 pub mod shadowed;
+pub mod tool;
 
 use crate::atmosphere::AirState;
 use crate::config;

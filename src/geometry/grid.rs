@@ -12,8 +12,9 @@
 //! - tangent rays (zero discriminant) miss: a set of measure zero;
 //! - spheres are registered in every cell their box overlaps, padded by a
 //!   small fraction of a cell, so rays along cell faces and edges see them from
-//!   both sides; cell boundaries are recomputed from the cell index at each
-//!   step, never accumulated.
+//!   both sides; a hit is accepted once it lies before the current cell's exit
+//!   (within 1e-9 of a cell), so accumulated boundary distances (round-off of
+//!   1e-15 of a cell per step) cannot drop one.
 
 /// Nearest hit of a ray: sphere index and distance along the (unit) direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -53,6 +54,13 @@ pub fn ray_sphere_entry(o: [f64; 3], d: [f64; 3], c: [f64; 3], r: f64) -> Option
     }
 }
 
+/// Storage index of cell (ix, iy, iz) in 4×4×4 bricks.
+#[inline]
+fn brick_index(bricks: [usize; 3], ix: usize, iy: usize, iz: usize) -> usize {
+    let b = ((ix >> 2) * bricks[1] + (iy >> 2)) * bricks[2] + (iz >> 2);
+    (b << 6) | ((ix & 3) << 4) | ((iy & 3) << 2) | (iz & 3)
+}
+
 /// Uniform grid of cells holding the indices of the spheres that overlap them.
 #[derive(Debug, Clone)]
 pub struct SphereGrid {
@@ -62,12 +70,23 @@ pub struct SphereGrid {
     hi: [f64; 3],
     cell: f64,
     dims: [usize; 3],
+    bricks: [usize; 3],
+    /// A sphere enclosing all spheres: rays are clipped to it too.
+    bound_centre: [f64; 3],
+    bound_radius: f64,
     cell_start: Vec<u32>,
     items: Vec<u32>,
+    /// Centre and radius of each item, in item order (sequential reads in the
+    /// traversal).
+    packed: Vec<[f64; 4]>,
+    /// For each sphere, the spheres overlapping it (CSR).
+    overlap_start: Vec<u32>,
+    overlaps: Vec<u32>,
 }
 
 impl SphereGrid {
-    /// Builds the grid; the cell edge is the mean grain diameter, enlarged if
+    /// Builds the grid; the cell edge is 1.5 mean grain diameters (the fastest
+    /// of 1, 1.5 and 2 for the view factors of draconid96), enlarged if
     /// the grid would have more than 32 cells per sphere (a sparse cloud).
     pub fn new(centres: &[[f64; 3]], radii: &[f64]) -> Self {
         assert_eq!(centres.len(), radii.len());
@@ -88,7 +107,7 @@ impl SphereGrid {
             lo[k] -= pad;
             hi[k] += pad;
         }
-        let mut cell = mean_d;
+        let mut cell = 1.5 * mean_d;
         let dims_for = |cell: f64| -> [usize; 3] {
             let mut d = [1usize; 3];
             for k in 0..3 {
@@ -101,7 +120,10 @@ impl SphereGrid {
             cell *= 1.25;
             dims = dims_for(cell);
         }
-        let ncell = dims[0] * dims[1] * dims[2];
+        // cells are stored in 4×4×4 bricks (locality for rays in any direction)
+        let bricks = [dims[0].div_ceil(4), dims[1].div_ceil(4), dims[2].div_ceil(4)];
+        let ncell = bricks[0] * bricks[1] * bricks[2] * 64;
+        let cell_index = |ix: usize, iy: usize, iz: usize| brick_index(bricks, ix, iy, iz);
         let eps = 1e-7 * cell;
         let range = |c: f64, r: f64, k: usize| -> (usize, usize) {
             let a = (((c - r - eps - lo[k]) / cell).floor().max(0.0) as usize).min(dims[k] - 1);
@@ -128,7 +150,7 @@ impl SphereGrid {
                             d2 += q * q;
                         }
                         if d2 <= re * re {
-                            f((ix * dims[1] + iy) * dims[2] + iz);
+                            f(cell_index(ix, iy, iz));
                         }
                     }
                 }
@@ -148,7 +170,74 @@ impl SphereGrid {
                 fill[c] += 1;
             });
         }
-        SphereGrid { centres: centres.to_vec(), radii: radii.to_vec(), lo, hi, cell, dims, cell_start: count, items }
+        let packed = items
+            .iter()
+            .map(|&s| {
+                let c = centres[s as usize];
+                [c[0], c[1], c[2], radii[s as usize]]
+            })
+            .collect();
+        // overlapping pairs: candidates share a cell
+        let mut overlap_start = Vec::with_capacity(n + 1);
+        let mut overlaps = Vec::new();
+        overlap_start.push(0u32);
+        let mut seen: Vec<u32> = Vec::new();
+        for s in 0..n {
+            seen.clear();
+            let (c, r) = (centres[s], radii[s]);
+            let (x0, x1) = range(c[0], r, 0);
+            let (y0, y1) = range(c[1], r, 1);
+            let (z0, z1) = range(c[2], r, 2);
+            for ix in x0..=x1 {
+                for iy in y0..=y1 {
+                    for iz in z0..=z1 {
+                        let cc = cell_index(ix, iy, iz);
+                        for &o in &items[count[cc] as usize..count[cc + 1] as usize] {
+                            if o as usize == s {
+                                continue;
+                            }
+                            let q = centres[o as usize];
+                            let d = [q[0] - c[0], q[1] - c[1], q[2] - c[2]];
+                            let rr = r + radii[o as usize];
+                            if dot(d, d) < rr * rr {
+                                seen.push(o);
+                            }
+                        }
+                    }
+                }
+            }
+            seen.sort_unstable();
+            seen.dedup();
+            overlaps.extend_from_slice(&seen);
+            overlap_start.push(overlaps.len() as u32);
+        }
+        let bound_centre = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+        let bound_radius = centres
+            .iter()
+            .zip(radii)
+            .map(|(c, r)| {
+                let d = [c[0] - bound_centre[0], c[1] - bound_centre[1], c[2] - bound_centre[2]];
+                dot(d, d).sqrt() + r
+            })
+            .fold(0.0, f64::max)
+            * (1.0 + 1e-9)
+            + pad;
+        SphereGrid {
+            bound_centre,
+            bound_radius,
+            centres: centres.to_vec(),
+            radii: radii.to_vec(),
+            lo,
+            hi,
+            cell,
+            dims,
+            bricks,
+            cell_start: count,
+            items,
+            packed,
+            overlap_start,
+            overlaps,
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -170,6 +259,10 @@ impl SphereGrid {
     /// The grid's box (the spheres' bounding box, slightly padded).
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
         (self.lo, self.hi)
+    }
+
+    pub fn item_count(&self) -> usize {
+        self.items.len()
     }
 
     pub fn cell_size(&self) -> f64 {
@@ -202,46 +295,56 @@ impl SphereGrid {
                 }
             }
         }
+        // and to the bounding sphere
+        let oc = [o[0] - self.bound_centre[0], o[1] - self.bound_centre[1], o[2] - self.bound_centre[2]];
+        let b = dot(oc, d);
+        let disc = b * b - (dot(oc, oc) - self.bound_radius * self.bound_radius);
+        if disc <= 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        t0 = t0.max(-b - sq);
+        t1 = t1.min(-b + sq);
         if t0 > t1 {
             return None;
         }
-        let mut idx = [0i64; 3];
-        let mut step = [0i64; 3];
+        let mut idx = [0usize; 3];
+        let mut step = [0isize; 3];
+        let mut tmax = [f64::INFINITY; 3];
+        let mut tdelta = [f64::INFINITY; 3];
+        // steps left along each axis before leaving the grid
+        let mut left = [usize::MAX; 3];
         for k in 0..3 {
             let p = o[k] + d[k] * t0;
-            idx[k] = (((p - self.lo[k]) / self.cell).floor() as i64).clamp(0, self.dims[k] as i64 - 1);
-            step[k] = if d[k] > 0.0 {
-                1
+            idx[k] = (((p - self.lo[k]) / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1);
+            if d[k] > 0.0 {
+                step[k] = 1;
+                left[k] = self.dims[k] - 1 - idx[k];
+                tmax[k] = (self.lo[k] + (idx[k] + 1) as f64 * self.cell - o[k]) * inv[k];
+                tdelta[k] = self.cell * inv[k];
             } else if d[k] < 0.0 {
-                -1
-            } else {
-                0
-            };
-        }
-        let next_boundary = |k: usize, i: i64| -> f64 {
-            if step[k] == 0 {
-                return f64::INFINITY;
+                step[k] = -1;
+                left[k] = idx[k];
+                tmax[k] = (self.lo[k] + idx[k] as f64 * self.cell - o[k]) * inv[k];
+                tdelta[k] = -self.cell * inv[k];
             }
-            let face = if step[k] > 0 { i + 1 } else { i };
-            (self.lo[k] + face as f64 * self.cell - o[k]) * inv[k]
-        };
-        let mut tmax = [next_boundary(0, idx[0]), next_boundary(1, idx[1]), next_boundary(2, idx[2])];
-        let mut best: Option<Hit> = None;
+        }
+        let mut c = brick_index(self.bricks, idx[0], idx[1], idx[2]);
+        let mut best_t = f64::INFINITY;
+        let mut best_s = NO_SPHERE;
         let tol = 1e-9 * self.cell;
         loop {
-            let c = ((idx[0] as usize * self.dims[1]) + idx[1] as usize) * self.dims[2] + idx[2] as usize;
             let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-            for &s in &self.items[a..b] {
+            for k in a..b {
+                let q = &self.packed[k];
+                let s = self.items[k];
                 if s == skip {
                     continue;
                 }
-                if let Some(t) = ray_sphere_entry(o, d, self.centres[s as usize], self.radii[s as usize]) {
-                    let better = match best {
-                        None => true,
-                        Some(h) => t < h.t || (t == h.t && s < h.sphere),
-                    };
-                    if better {
-                        best = Some(Hit { sphere: s, t });
+                if let Some(t) = ray_sphere_entry(o, d, [q[0], q[1], q[2]], q[3]) {
+                    if t < best_t || (t == best_t && s < best_s) {
+                        best_t = t;
+                        best_s = s;
                     }
                 }
             }
@@ -253,20 +356,53 @@ impl SphereGrid {
                 2
             };
             let t_exit = tmax[k];
-            if let Some(h) = best {
-                if h.t <= t_exit + tol {
-                    return best;
-                }
+            if best_t <= t_exit + tol || t_exit > t1 || left[k] == 0 {
+                break;
             }
-            if t_exit > t1 {
-                return best;
-            }
-            idx[k] += step[k];
-            if idx[k] < 0 || idx[k] >= self.dims[k] as i64 {
-                return best;
-            }
-            tmax[k] = next_boundary(k, idx[k]);
+            left[k] -= 1;
+            idx[k] = (idx[k] as isize + step[k]) as usize;
+            c = brick_index(self.bricks, idx[0], idx[1], idx[2]);
+            tmax[k] += tdelta[k];
         }
+        (best_s != NO_SPHERE).then_some(Hit { sphere: best_s, t: best_t })
+    }
+
+    /// The spheres overlapping sphere `s`.
+    pub fn overlapping(&self, s: u32) -> &[u32] {
+        &self.overlaps[self.overlap_start[s as usize] as usize..self.overlap_start[s as usize + 1] as usize]
+    }
+
+    /// A sphere overlapping sphere `s` that strictly contains the point `p`
+    /// (a point of s's surface buried in a contact cap).
+    pub fn buried_in(&self, p: [f64; 3], s: u32) -> Option<u32> {
+        self.overlapping(s).iter().copied().find(|&o| {
+            let q = self.centres[o as usize];
+            let r = self.radii[o as usize];
+            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+            dot(d, d) < r * r
+        })
+    }
+
+    /// The sphere indices in the order of the cells of their centres (a
+    /// Morton curve): tracing the spheres in this order keeps the grid's data
+    /// of one region in cache.
+    pub fn spatial_order(&self) -> Vec<u32> {
+        fn spread(mut v: u64) -> u64 {
+            v &= 0x1f_ffff;
+            v = (v | v << 32) & 0x1f00000000ffff;
+            v = (v | v << 16) & 0x1f0000ff0000ff;
+            v = (v | v << 8) & 0x100f00f00f00f00f;
+            v = (v | v << 4) & 0x10c30c30c30c30c3;
+            (v | v << 2) & 0x1249249249249249
+        }
+        let key = |s: usize| -> u64 {
+            let c = self.centres[s];
+            let i = |k: usize| (((c[k] - self.lo[k]) / self.cell).floor().max(0.0) as u64).min(self.dims[k] as u64 - 1);
+            spread(i(0)) << 2 | spread(i(1)) << 1 | spread(i(2))
+        };
+        let mut order: Vec<u32> = (0..self.centres.len() as u32).collect();
+        order.sort_by_key(|&s| (key(s as usize), s));
+        order
     }
 
     /// A sphere other than `skip` that strictly contains the point, if any
@@ -279,7 +415,7 @@ impl SphereGrid {
             }
             idx[k] = (((p[k] - self.lo[k]) / self.cell).floor() as usize).min(self.dims[k] - 1);
         }
-        let c = (idx[0] * self.dims[1] + idx[1]) * self.dims[2] + idx[2];
+        let c = brick_index(self.bricks, idx[0], idx[1], idx[2]);
         let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
         self.items[a..b].iter().copied().find(|&s| {
             if s == skip {

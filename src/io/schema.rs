@@ -167,6 +167,64 @@ pub const FIT: TableSchema = TableSchema {
     ],
 };
 
+const MOVING: &str = "moving frame (Sect. 3.4.2): flow along +x, axes of aggregate.parquet";
+
+/// `grain_loads.parquet`: one stationary flow solution (`dustball-flow`), one
+/// row per grain.
+pub const GRAIN_LOADS: TableSchema = TableSchema {
+    file: "grain_loads.parquet",
+    frame: MOVING,
+    columns: &[
+        col("grain_id", DType::U32, "", "grain index of aggregate.parquet (0 for a single sphere)"),
+        col("fx_N", DType::F64, "N", "aerodynamic force x (along the flow)"),
+        col("fy_N", DType::F64, "N", "aerodynamic force y"),
+        col("fz_N", DType::F64, "N", "aerodynamic force z"),
+        col("heat_W", DType::F64, "W", "net convective heat flux into the grain"),
+        col("hits", DType::I64, "", "molecule-grain interactions (free-molecular) or unshadowed rays (shadowed-free-stream)"),
+        col("fx_err_N", DType::F64, "N", "one standard error of fx_N (batch means; 0 for the deterministic shadowed-free-stream)"),
+        col("fy_err_N", DType::F64, "N", "one standard error of fy_N"),
+        col("fz_err_N", DType::F64, "N", "one standard error of fz_N"),
+        col("heat_err_W", DType::F64, "W", "one standard error of heat_W"),
+        col("wall_temperature_K", DType::F64, "K", "grain temperature the molecules were re-emitted at"),
+    ],
+};
+
+/// `view_factors.parquet`: the non-zero view factors F_{i→j}, one row per pair.
+pub const VIEW_FACTORS: TableSchema = TableSchema {
+    file: "view_factors.parquet",
+    frame: "",
+    columns: &[
+        col("from_grain_id", DType::U32, "", "emitting grain i"),
+        col("to_grain_id", DType::U32, "", "receiving grain j"),
+        col("view_factor", DType::F64, "", "F_{i->j}: fraction of i's diffuse emission whose first hit is j"),
+        col("view_factor_err", DType::F64, "", "one binomial standard error of view_factor"),
+    ],
+};
+
+/// `view_factor_grains.parquet`: per grain, what of its emission no grain receives.
+pub const VIEW_FACTOR_GRAINS: TableSchema = TableSchema {
+    file: "view_factor_grains.parquet",
+    frame: "",
+    columns: &[
+        col("grain_id", DType::U32, "", "grain index"),
+        col("area_m2", DType::F64, "m^2", "surface area A_i = 4 pi r_i^2 of Eq. 11"),
+        col("escape_fraction", DType::F64, "", "fraction of the emission that reaches the environment"),
+        col("buried_fraction", DType::F64, "", "fraction of the surface inside neighbours (contact caps), not radiating"),
+    ],
+};
+
 /// All schemas, for documentation and round-trip tests.
-pub const ALL: &[&TableSchema] =
-    &[&AGGREGATE, &SEPARATED, &TRACKS, &LIGHTCURVE, &DECELERATION, &THI_SCAN, &TRAIL, &WAKE, &FIT];
+pub const ALL: &[&TableSchema] = &[
+    &AGGREGATE,
+    &SEPARATED,
+    &TRACKS,
+    &LIGHTCURVE,
+    &DECELERATION,
+    &THI_SCAN,
+    &TRAIL,
+    &WAKE,
+    &FIT,
+    &GRAIN_LOADS,
+    &VIEW_FACTORS,
+    &VIEW_FACTOR_GRAINS,
+];

@@ -2,4 +2,5 @@
 
 pub mod aggregate;
 pub mod charts;
+pub mod flow;
 pub mod raster;

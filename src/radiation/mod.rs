@@ -72,43 +72,55 @@ impl ViewFactors {
 pub fn view_factors(grid: &SphereGrid, rays_per_grain: u64, seed: u64) -> ViewFactors {
     let start = std::time::Instant::now();
     let rays = rays_per_grain.max(1);
-    let rows: Vec<(Vec<(u32, f64)>, f64, f64)> = (0..grid.len() as u32)
-        .into_par_iter()
-        .map(|i| {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(i as u64);
-            let c = grid.centre(i);
-            let r = grid.radius(i);
-            let mut hit_ids: Vec<u32> = Vec::with_capacity(rays as usize / 2);
-            let mut buried = 0u64;
-            for _ in 0..rays {
-                let n = uniform_direction(&mut rng);
-                let o = [c[0] + r * n[0], c[1] + r * n[1], c[2] + r * n[2]];
-                let d = cosine_direction(n, &mut rng);
-                if grid.containing(o, i).is_some() {
-                    buried += 1;
-                    continue;
+    // trace the grains in spatial order (cache), store the rows by index
+    let order = grid.spatial_order();
+    let mut rows: Vec<(Vec<(u32, f64)>, f64, f64)> = vec![(Vec::new(), 0.0, 0.0); grid.len()];
+    let computed: Vec<(Vec<(u32, f64)>, f64, f64)> = order
+        .par_iter()
+        .map_init(
+            // per-thread scratch: a hit counter per grain and the grains touched
+            || (vec![0u32; grid.len()], Vec::<u32>::new()),
+            |(count, touched), &i| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(i as u64);
+                let c = grid.centre(i);
+                let r = grid.radius(i);
+                let (mut buried, mut hits) = (0u64, 0u64);
+                for _ in 0..rays {
+                    let n = uniform_direction(&mut rng);
+                    let o = [c[0] + r * n[0], c[1] + r * n[1], c[2] + r * n[2]];
+                    let d = cosine_direction(n, &mut rng);
+                    if grid.buried_in(o, i).is_some() {
+                        buried += 1;
+                        continue;
+                    }
+                    if let Some(h) = grid.first_hit(o, d, i) {
+                        let k = &mut count[h.sphere as usize];
+                        if *k == 0 {
+                            touched.push(h.sphere);
+                        }
+                        *k += 1;
+                        hits += 1;
+                    }
                 }
-                if let Some(h) = grid.first_hit(o, d, i) {
-                    hit_ids.push(h.sphere);
-                }
-            }
-            hit_ids.sort_unstable();
-            let mut row = Vec::new();
-            let mut k = 0;
-            while k < hit_ids.len() {
-                let j = hit_ids[k];
-                let mut e = k;
-                while e < hit_ids.len() && hit_ids[e] == j {
-                    e += 1;
-                }
-                row.push((j, (e - k) as f64 / rays as f64));
-                k = e;
-            }
-            let escape = (rays - buried - hit_ids.len() as u64) as f64 / rays as f64;
-            (row, escape, buried as f64 / rays as f64)
-        })
+                touched.sort_unstable();
+                let row = touched
+                    .iter()
+                    .map(|&j| {
+                        let f = count[j as usize] as f64 / rays as f64;
+                        count[j as usize] = 0;
+                        (j, f)
+                    })
+                    .collect();
+                touched.clear();
+                let escape = (rays - buried - hits) as f64 / rays as f64;
+                (row, escape, buried as f64 / rays as f64)
+            },
+        )
         .collect();
+    for (&i, r) in order.iter().zip(computed) {
+        rows[i as usize] = r;
+    }
     let mut row_start = Vec::with_capacity(rows.len() + 1);
     let mut to = Vec::new();
     let mut value = Vec::new();
