@@ -12,9 +12,11 @@ BIN := target/release
 CFG := --config $(CONFIG) --scene $(SCENE)
 SETS ?=
 OBSERVED ?= data/observations/$(SCENE)_synthetic.csv
-STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-collide dustball-config dustball-bench
+STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-flow dustball-collide dustball-config dustball-bench
+HEIGHT_M ?= 120e3
+FLOW_ARGS ?=
 
-.PHONY: all aggregate entry ablate fit test bench build clean FORCE
+.PHONY: all aggregate entry ablate fit flow test bench build clean FORCE
 
 all: ablate
 
@@ -49,6 +51,11 @@ fit: $(RUN)/fit.parquet
 $(RUN)/fit.parquet: $(RUN)/.fit.cfg $(RUN)/separated.parquet $(OBSERVED) $(BIN)/dustball-fit
 	$(BIN)/dustball-fit $(CFG) $(SETS) --run-dir $(RUN) --observed $(OBSERVED)
 
+# one stationary flow solution over the aggregate (a side tool; always re-run):
+# make flow SCENE=draconid96 HEIGHT_M=100e3 FLOW_ARGS=--view-factors
+flow: $(RUN)/aggregate.parquet $(BIN)/dustball-flow
+	$(BIN)/dustball-flow $(CFG) $(SETS) --run-dir $(RUN) --height-m $(HEIGHT_M) $(FLOW_ARGS)
+
 test: build
 	cargo test --release
 	python3 -m pytest -q tests/python
@@ -61,6 +68,9 @@ bench: build
 	$(BIN)/dustball-bench $(CFG) sticking
 	$(BIN)/dustball-bench $(CFG) collide-timestep
 	$(BIN)/dustball-bench --config $(CONFIG) dem
+	$(BIN)/dustball-bench $(CFG) flow-validation
+	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 flow
+	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 view-factors --rays 1000,10000
 
 clean:
 	rm -rf runs

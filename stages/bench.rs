@@ -89,6 +89,9 @@ enum What {
     Dem {
         #[arg(long, default_value_t = 1000)]
         steps: u64,
+        /// Runs per case; the fastest is reported (the machine's timings scatter by ±20%).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
     },
     /// The atmosphere table of `[atmosphere]` at heights from 60 to 400 km, as JSON.
     Atmosphere,
@@ -106,6 +109,10 @@ enum What {
         #[arg(long, default_value_t = 16_000_000)]
         reference: u64,
     },
+    /// The ray engine's validation tables (docs/validation.md): one sphere against
+    /// the closed forms, the error against N, two spheres in line, and a view
+    /// factor with an analytic value.
+    FlowValidation,
     /// View factors on the aggregate of the config at several ray counts:
     /// time, and error against the largest count.
     ViewFactors {
@@ -194,9 +201,10 @@ fn main() {
                 println!("| {dt:e} | {vc} | {ov} | {e} | {ms:.3} |");
             }
         }
-        What::Dem { steps } => dem_bench(&cfg, steps),
+        What::Dem { steps, repeat } => dem_bench(&cfg, steps, repeat),
         What::Flow { height_m, molecules, reference } => flow_bench(&cfg, height_m, &molecules, reference),
         What::ViewFactors { rays } => view_factor_bench(&cfg, &rays),
+        What::FlowValidation => flow_validation(),
         What::Atmosphere => {
             let t0 = Instant::now();
             let table = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));
@@ -348,7 +356,7 @@ fn ablation_accuracy(cfg: &dustball::Config, reference: &std::path::Path, rtols:
     }
 }
 
-fn dem_bench(cfg: &dustball::Config, steps: u64) {
+fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
     use dustball::dem::contact::ringl_urbassek::ContactLaw;
     use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
     use dustball::dem::system::{Dem, Grains};
@@ -367,6 +375,9 @@ fn dem_bench(cfg: &dustball::Config, steps: u64) {
     eprintln!("loose aggregate built in {:.2} s", t0.elapsed().as_secs_f64());
     let mut loose = Grains::new(agg.position, agg.radius, cfg.material.grain_density_kg_m3);
     load(&mut loose);
+    let r_max = loose.radius.iter().cloned().fold(0.0, f64::max);
+    let random_order = loose.clone();
+    let loose = loose.permuted(&dustball::dem::system::spatial_order(&loose.position, 2.0 * r_max));
     // a close-packed (fcc) ball of equal grains at the equilibrium distance
     let r = 30e-6;
     let a = 2.0 * r - equilibrium_overlap(law.surface_energy, law.effective_modulus, reduced_radius(r, r));
@@ -392,16 +403,25 @@ fn dem_bench(cfg: &dustball::Config, steps: u64) {
     load(&mut dense);
     println!("| aggregate | grains | contacts per grain | threads | steps | wall time (s) | grain-steps per second | per core |");
     println!("|---|---|---|---|---|---|---|---|");
-    for (name, g) in [("draconid96 (loose, porosity 0.90)", &loose), ("close-packed ball", &dense)] {
+    for (name, g) in [
+        ("draconid96 (loose, porosity 0.90), build order", &random_order),
+        ("draconid96 (loose, porosity 0.90), Morton order", &loose),
+        ("close-packed ball", &dense),
+    ] {
         let mut base = 0.0;
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-            let mut dem = Dem::new(law, g.clone(), cfg.dem.time_step_s, 0.17);
-            let contacts_per_grain = 2.0 * dem.counters.bonds as f64 / g.len() as f64;
-            eprintln!("{name}: {} neighbour pairs, {} contacts", dem.pair_count(), dem.counters.bonds);
-            let t0 = Instant::now();
-            exit_on_error(pool.install(|| dem.run(steps)));
-            let wall = t0.elapsed().as_secs_f64();
+            let mut wall = f64::INFINITY;
+            let mut contacts_per_grain = 0.0;
+            for _ in 0..repeat.max(1) {
+                let mut dem = Dem::new(law, g.clone(), cfg.dem.time_step_s, 0.17);
+                contacts_per_grain = 2.0 * dem.counters.bonds as f64 / g.len() as f64;
+                let t0 = Instant::now();
+                exit_on_error(pool.install(|| dem.run(steps)));
+                let w = t0.elapsed().as_secs_f64();
+                eprintln!("{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; timers {}", dem.pair_count(), dem.counters.bonds, serde_json::to_string(&dem.timers).expect("json"));
+                wall = wall.min(w);
+            }
             let rate = g.len() as f64 * steps as f64 / wall;
             if threads == 1 {
                 base = rate;
@@ -516,6 +536,15 @@ fn flow_bench(cfg: &dustball::Config, height_m: f64, counts: &[u64], reference: 
         100.0 * errs[errs.len() * 9 / 10],
         100.0 * fx_err[fx_err.len() / 2]
     );
+    let hidden: Vec<usize> = (0..n).filter(|&i| ssol.heat_W[i] == 0.0).collect();
+    let fm_hidden_heat: f64 = hidden.iter().map(|&i| refsol.heat_W[i]).sum();
+    let fm_hidden_drag: f64 = hidden.iter().map(|&i| refsol.force_N[i][0]).sum();
+    println!(
+        "grains fully shadowed in the cheap model: {} of {n}; they take {:.2}% of the free-molecular heat and {:.2}% of its drag",
+        hidden.len(),
+        100.0 * fm_hidden_heat / refsol.total_heat_W,
+        100.0 * fm_hidden_drag / refsol.total_force_N[0]
+    );
     // interactions per second per core
     println!();
     println!("| threads | molecules | wall time (s) | interactions | interactions per second | per core |");
@@ -534,7 +563,7 @@ fn view_factor_bench(cfg: &dustball::Config, rays: &[u64]) {
     use dustball::geometry::grid::SphereGrid;
     use dustball::radiation::{radiative_heat, view_factors};
     let agg = exit_on_error(dustball::aggregate::build(cfg, &|_, _| {}));
-    let grid = SphereGrid::new(&agg.position, &agg.radius);
+    let grid = SphereGrid::with_cell_factor(&agg.position, &agg.radius, dustball::geometry::grid::VIEW_FACTOR_CELL);
     let n = agg.len();
     let area: Vec<f64> = agg.radius.iter().map(|r| 4.0 * std::f64::consts::PI * r * r).collect();
     // a test temperature field: 1500 K at the front (x min) to 300 K at the back
@@ -575,5 +604,84 @@ fn view_factor_bench(cfg: &dustball::Config, rays: &[u64]) {
             vf.nonzeros() as f64 / n as f64,
             100.0 * rel.get(rel.len() / 2).copied().unwrap_or(f64::NAN),
         );
+    }
+}
+
+fn flow_validation() {
+    use dustball::flow::analytic::sphere_loads;
+    use dustball::flow::{free_molecular::FreeMolecular, FreeStream};
+    use dustball::geometry::grid::SphereGrid;
+    let fm = |m: u64, seed: u64| FreeMolecular { molecules: m, batches: 32, seed, max_reflections: 10_000 };
+    let r = 25e-6;
+    let one = SphereGrid::new(&[[0.0; 3]], &[r]);
+    println!("One sphere, r = 25 µm, N2, T∞ = 500 K, 4e6 molecules (32 batches), against the closed forms:");
+    println!();
+    println!("| s | T_w (K) | C_D exact | C_D Monte Carlo (1σ) | deviation | C_H exact | C_H Monte Carlo (1σ) | deviation |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for s in [1.0, 5.0, 30.0] {
+        for tw in [300.0, 1500.0] {
+            let fs = FreeStream::with_speed_ratio(s, 1e19, 500.0);
+            let sol = exit_on_error(fm(4_000_000, 21).solve(&one, &[tw], &fs));
+            let (d, q) = sphere_loads(&fs, r, tw);
+            let (kd, kq) = (fs.dynamic_pressure() * std::f64::consts::PI * r * r, fs.energy_flux() * std::f64::consts::PI * r * r);
+            println!(
+                "| {s} | {tw} | {:.5} | {:.5} ± {:.5} | {:+.3}% | {:.5} | {:.5} ± {:.5} | {:+.3}% |",
+                d / kd,
+                sol.total_force_N[0] / kd,
+                sol.total_force_err_N[0] / kd,
+                100.0 * (sol.total_force_N[0] / d - 1.0),
+                q / kq,
+                sol.total_heat_W / kq,
+                sol.total_heat_err_W / kq,
+                100.0 * (sol.total_heat_W / q - 1.0)
+            );
+        }
+    }
+    println!();
+    println!("Statistical error against N (s = 5, T_w = 300 K):");
+    println!();
+    println!("| molecules | drag rel. error (1σ) | × √N | heat rel. error (1σ) | × √N |");
+    println!("|---|---|---|---|---|");
+    let fs = FreeStream::with_speed_ratio(5.0, 1e19, 500.0);
+    for m in [31_250u64, 125_000, 500_000, 2_000_000, 8_000_000] {
+        let sol = exit_on_error(fm(m, 4).solve(&one, &[300.0], &fs));
+        let (ed, eq) = (sol.total_force_err_N[0] / sol.total_force_N[0], sol.total_heat_err_W / sol.total_heat_W);
+        let rt = (sol.molecules as f64).sqrt();
+        println!("| {} | {:.4}% | {:.3} | {:.4}% | {:.3} |", sol.molecules, 100.0 * ed, ed * rt, 100.0 * eq, eq * rt);
+    }
+    println!();
+    println!("Two equal spheres (r = 25 µm) in line along the flow, T∞ = 200 K, T_w = 300 K, 2e6 molecules: drag of each over the isolated sphere's:");
+    println!();
+    println!("| gap (diameters) | s = 5: front | s = 5: rear | s = 30: front | s = 30: rear |");
+    println!("|---|---|---|---|---|");
+    for gap in [0.0, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0] {
+        let dx = 2.0 * r * (1.0 + gap);
+        let grid = SphereGrid::new(&[[0.0; 3], [dx, 0.0, 0.0]], &[r, r]);
+        let mut cells = vec![];
+        for s in [5.0, 30.0] {
+            let fs = FreeStream::with_speed_ratio(s, 1e19, 200.0);
+            let (iso, _) = sphere_loads(&fs, r, 300.0);
+            let sol = exit_on_error(fm(2_000_000, 6).solve(&grid, &[300.0, 300.0], &fs));
+            cells.push(format!(
+                "{:.4} ± {:.4} | {:.4} ± {:.4}",
+                sol.force_N[0][0] / iso,
+                sol.force_err_N[0][0] / iso,
+                sol.force_N[1][0] / iso,
+                sol.force_err_N[1][0] / iso
+            ));
+        }
+        println!("| {gap} | {} | {} |", cells[0], cells[1]);
+    }
+    println!();
+    println!("View factor from a small sphere (r = 1e-3 R) to a sphere of radius R at centre distance d, 1e6 rays: exact (1 − √(1 − (R/d)²))/2:");
+    println!();
+    println!("| R/d | exact | Monte Carlo (1σ) | deviation / σ |");
+    println!("|---|---|---|---|");
+    for d in [1.2, 2.0, 5.0] {
+        let grid = SphereGrid::new(&[[0.0; 3], [d, 0.0, 0.0]], &[1e-3, 1.0]);
+        let vf = dustball::radiation::view_factors(&grid, 1_000_000, 4);
+        let f = vf.get(0, 1);
+        let exact = 0.5 * (1.0 - (1.0 - 1.0 / (d * d)).sqrt());
+        println!("| {:.3} | {exact:.5} | {f:.5} ± {:.5} | {:+.2} |", 1.0 / d, vf.error(exact), (f - exact) / vf.error(exact));
     }
 }

@@ -31,8 +31,9 @@ fn main() {
                 "entry" => dustball::entry::SECTIONS,
                 "ablate" => dustball::ablation::SECTIONS,
                 "fit" => dustball::fit::SECTIONS,
+                "flow" => dustball::flow::tool::SECTIONS,
                 other => exit_on_error(Err(Error::Usage(format!(
-                    "--stage: unknown stage `{other}`; known: aggregate, entry, ablate, fit"
+                    "--stage: unknown stage `{other}`; known: aggregate, entry, ablate, fit, flow"
                 )))),
             };
             list.iter().map(|s| s.to_string()).collect()

@@ -68,6 +68,34 @@ fn the_parallel_force_loop_gives_the_serial_result() {
     assert_eq!(a.counters, b.counters);
 }
 
+#[test]
+fn storing_the_grains_in_morton_order_changes_only_the_rounding() {
+    let mut g = small_aggregate(1.35e-6, 2);
+    for f in g.external_force.iter_mut() {
+        *f = [3e-7, 1e-8, 0.0];
+    }
+    let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
+    let order = dustball::dem::system::spatial_order(&g.position, 2.0 * r_max);
+    let mut sorted = order.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, (0..g.len()).collect::<Vec<_>>(), "not a permutation");
+    let mut a = Dem::new(law(), g.clone(), 1e-9, 0.17);
+    let mut b = Dem::new(law(), g.permuted(&order), 1e-9, 0.17);
+    a.run(500).unwrap();
+    b.run(500).unwrap();
+    assert_eq!(a.counters, b.counters);
+    let moved: f64 = (0..g.len())
+        .map(|i| (0..3).map(|k| (a.grains.position[i][k] - g.position[i][k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    assert!(moved > 0.0);
+    for (k, &i) in order.iter().enumerate() {
+        for d in 0..3 {
+            let diff = (a.grains.position[i][d] - b.grains.position[k][d]).abs();
+            assert!(diff <= 1e-9 * moved + 1e-18, "grain {i}: {diff:e} of a displacement {moved:e}");
+        }
+    }
+}
+
 /// Grain 0 bonded to a fixed grain 1 along x; locks chosen per test.
 fn bonded_pair() -> Grains {
     let mut g = Grains::new(vec![[0.0; 3], [eq_distance(R, R), 0.0, 0.0]], vec![R, R], 3000.0);

@@ -6,7 +6,7 @@
 //! results are summed in pair order, so the result does not depend on the
 //! thread count.
 
-use super::contact::ringl_urbassek::{contact, ContactLaw, Pair};
+use super::contact::ringl_urbassek::{contact_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -47,6 +47,23 @@ impl Grains {
             external_torque: vec![[0.0; 3]; n],
         }
     }
+    /// The grains reordered: grain k of the result is grain `order[k]` of self.
+    pub fn permuted(&self, order: &[usize]) -> Grains {
+        let pick3 = |v: &Vec<V3>| order.iter().map(|&i| v[i]).collect();
+        let pick = |v: &Vec<f64>| order.iter().map(|&i| v[i]).collect();
+        Grains {
+            position: pick3(&self.position),
+            velocity: pick3(&self.velocity),
+            angular_velocity: pick3(&self.angular_velocity),
+            radius: pick(&self.radius),
+            mass: pick(&self.mass),
+            inv_mass: pick(&self.inv_mass),
+            inv_inertia: pick(&self.inv_inertia),
+            external_force: pick3(&self.external_force),
+            external_torque: pick3(&self.external_torque),
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.position.len()
     }
@@ -102,26 +119,42 @@ pub struct Counters {
     pub steps: u64,
 }
 
-/// One entry of the Verlet list, with the pair's constants.
+/// Wall time spent in each part of the step (s).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Timers {
+    /// First half kick and drift.
+    pub drift_s: f64,
+    /// Neighbour-list rebuilds.
+    pub rebuild_s: f64,
+    /// The pair loop (contact law).
+    pub pairs_s: f64,
+    /// Summing the pair results per grain.
+    pub gather_s: f64,
+    /// Second half kick (fused into the gather; only bookkeeping remains here).
+    pub kick_s: f64,
+    /// Stability checks.
+    pub check_s: f64,
+}
+
+/// One entry of the Verlet list: what the loop reads for every pair (the
+/// contact constants are in a parallel array, read only for touching pairs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct PairEntry {
     i: u32,
     j: u32,
-    r_red: f64,
-    f_adh: f64,
+    /// (r_i + r_j)².
+    r_sum2: f64,
+    r_sum: f64,
     in_contact: bool,
 }
 
-/// What one pair did this step.
+/// What one pair did this step, as grain i sees it: the force and moment on i
+/// (split from the moment on j and the overlap, so that each pass reads only
+/// what it needs). Zero without contact.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct PairOut {
     force_i: V3,
     torque_i: V3,
-    torque_j: V3,
-    /// Overlap (m), ≤ 0 without contact.
-    overlap: f64,
-    /// 0 nothing, 1 bond formed (sub-critical), 2 formed (super-critical), 3 broken.
-    event: u8,
 }
 
 /// The DEM of a set of grains.
@@ -138,19 +171,76 @@ pub struct Dem {
     /// Steps between the stability checks (energy, overlap, finiteness).
     pub check_interval: u64,
     pub counters: Counters,
+    pub timers: Timers,
     pub time_s: f64,
     /// Work done by the external forces so far (J).
     pub external_work_J: f64,
     energy_prev: Option<(f64, f64)>,
     pairs: Vec<PairEntry>,
+    consts: Vec<PairConstants>,
     out: Vec<PairOut>,
+    /// The moment on j of each pair.
+    out_torque_j: Vec<V3>,
+    /// The overlap of each pair (m), ≤ 0 without contact.
+    out_overlap: Vec<f64>,
     /// For each grain, its pairs (index, grain is the pair's i) in a fixed order.
-    grain_pairs: Vec<(u32, bool)>,
-    grain_offsets: Vec<usize>,
+    /// Pairs are sorted by (i, j): grain i's pairs as the first grain are
+    /// `as_i_start[i]..as_i_start[i + 1]`; its pairs as the second grain are
+    /// listed in `as_j` from `as_j_start[i]`.
+    as_i_start: Vec<u32>,
+    as_j: Vec<u32>,
+    as_j_start: Vec<u32>,
     force: Vec<V3>,
     torque: Vec<V3>,
     at_rebuild: Vec<V3>,
+    chunk_buf: Vec<(f64, f64)>,
     parallel: bool,
+}
+
+/// An order of the points along a Morton (Z-order) curve on a grid of `cell`:
+/// grains stored in this order have their neighbours close in memory, which
+/// the pair loop needs (a random order of 35k grains misses the cache at
+/// every neighbour).
+pub fn spatial_order(position: &[V3], cell: f64) -> Vec<usize> {
+    fn spread(mut v: u64) -> u64 {
+        v &= 0x1f_ffff;
+        v = (v | v << 32) & 0x1f00000000ffff;
+        v = (v | v << 16) & 0x1f0000ff0000ff;
+        v = (v | v << 8) & 0x100f00f00f00f00f;
+        v = (v | v << 4) & 0x10c30c30c30c30c3;
+        (v | v << 2) & 0x1249249249249249
+    }
+    let mut lo = [f64::INFINITY; 3];
+    for p in position {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+        }
+    }
+    let key = |p: &V3| {
+        let i = |k: usize| ((p[k] - lo[k]) / cell).floor().max(0.0) as u64;
+        spread(i(0)) << 2 | spread(i(1)) << 1 | spread(i(2))
+    };
+    let mut order: Vec<usize> = (0..position.len()).collect();
+    order.sort_by_key(|&i| (key(&position[i]), i));
+    order
+}
+
+/// Σ f(k) for k in 0..n as two sums, over fixed chunks of `CHUNK` added in
+/// order (so the bits do not depend on the thread count).
+fn chunked_sum(n: usize, parallel: bool, f: &(dyn Fn(usize) -> (f64, f64) + Sync)) -> (f64, f64) {
+    let chunk = |c: usize| {
+        let mut a = (0.0, 0.0);
+        for k in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            let t = f(k);
+            a.0 += t.0;
+            a.1 += t.1;
+        }
+        a
+    };
+    let chunks = n.div_ceil(CHUNK);
+    let parts: Vec<(f64, f64)> =
+        if parallel { (0..chunks).into_par_iter().map(chunk).collect() } else { (0..chunks).map(chunk).collect() };
+    parts.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
 fn d2(a: &V3, b: &V3) -> f64 {
@@ -172,16 +262,22 @@ impl Dem {
             max_overlap_fraction: 0.5,
             check_interval: 10,
             counters: Counters::default(),
+            timers: Timers::default(),
             time_s: 0.0,
             external_work_J: 0.0,
             energy_prev: None,
             pairs: vec![],
+            consts: vec![],
             out: vec![],
-            grain_pairs: vec![],
-            grain_offsets: vec![0; n + 1],
+            out_torque_j: vec![],
+            out_overlap: vec![],
+            as_i_start: vec![0; n + 1],
+            as_j: vec![],
+            as_j_start: vec![0; n + 1],
             force: vec![[0.0; 3]; n],
             torque: vec![[0.0; 3]; n],
             at_rebuild: grains.position.clone(),
+            chunk_buf: vec![],
             grains,
             parallel: true,
         };
@@ -193,7 +289,7 @@ impl Dem {
             p.in_contact = d2(&g.position[i], &g.position[j]) < (g.radius[i] + g.radius[j]).powi(2);
         }
         d.counters.bonds = d.pairs.iter().filter(|p| p.in_contact).count() as u64;
-        d.compute_forces();
+        d.compute_forces(None);
         d.energy_prev = Some(d.energy());
         d
     }
@@ -236,9 +332,8 @@ impl Dem {
                                 let cut = g.radius[i] + g.radius[ju] + self.skin_m;
                                 if d2(&g.position[i], &g.position[ju]) < cut * cut {
                                     let in_contact = old.get(&(i as u32, j)).copied().unwrap_or(false);
-                                    let r_red = g.radius[i] * g.radius[ju] / (g.radius[i] + g.radius[ju]);
-                                    let f_adh = super::contact::adhesion_force(self.law.surface_energy, r_red);
-                                    pairs.push(PairEntry { i: i as u32, j, r_red, f_adh, in_contact });
+                                    let r_sum = g.radius[i] + g.radius[ju];
+                                    pairs.push(PairEntry { i: i as u32, j, r_sum2: r_sum * r_sum, r_sum, in_contact });
                                 }
                             }
                         }
@@ -253,106 +348,135 @@ impl Dem {
         self.counters.bonds_broken += lost;
         self.counters.bonds -= lost.min(self.counters.bonds);
         // per-grain lists, in pair order
-        let mut count = vec![0usize; n + 1];
+        let mut as_i_start = vec![0u32; n + 1];
+        let mut as_j_start = vec![0u32; n + 1];
         for p in &pairs {
-            count[p.i as usize + 1] += 1;
-            count[p.j as usize + 1] += 1;
+            as_i_start[p.i as usize + 1] += 1;
+            as_j_start[p.j as usize + 1] += 1;
         }
         for k in 0..n {
-            count[k + 1] += count[k];
+            as_i_start[k + 1] += as_i_start[k];
+            as_j_start[k + 1] += as_j_start[k];
         }
-        let mut fill = count.clone();
-        let mut gp = vec![(0u32, false); 2 * pairs.len()];
+        let mut fill = as_j_start.clone();
+        let mut as_j = vec![0u32; pairs.len()];
         for (k, p) in pairs.iter().enumerate() {
-            gp[fill[p.i as usize]] = (k as u32, true);
-            fill[p.i as usize] += 1;
-            gp[fill[p.j as usize]] = (k as u32, false);
+            as_j[fill[p.j as usize] as usize] = k as u32;
             fill[p.j as usize] += 1;
         }
-        self.grain_pairs = gp;
-        self.grain_offsets = count;
+        self.as_i_start = as_i_start;
+        self.as_j = as_j;
+        self.as_j_start = as_j_start;
+        self.consts = pairs.iter().map(|p| PairConstants::new(&self.law, g.radius[p.i as usize], g.radius[p.j as usize])).collect();
         self.pairs = pairs;
         self.out = vec![PairOut::default(); self.pairs.len()];
+        self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
+        self.out_overlap = vec![-1.0; self.pairs.len()];
         self.at_rebuild = g.position.clone();
         self.counters.neighbour_rebuilds += 1;
     }
 
-    fn compute_forces(&mut self) {
+    /// Contact forces and moments per grain; with `kick_dt`, also the second
+    /// half kick v += ½ dt F/m, ω += ½ dt M/I (fused: one pass over the grains).
+    fn compute_forces(&mut self, kick_dt: Option<f64>) {
+        let t0 = std::time::Instant::now();
         let g = &self.grains;
         let law = &self.law;
         let v_stick = self.sticking_speed_m_s;
-        let eval = |p: &mut PairEntry, o: &mut PairOut| {
+        // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
+        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3, ov: &mut f64| -> u8 {
             let (i, j) = (p.i as usize, p.j as usize);
-            let pair = Pair {
-                x_i: g.position[i],
-                x_j: g.position[j],
-                v_i: g.velocity[i],
-                v_j: g.velocity[j],
-                w_i: g.angular_velocity[i],
-                w_j: g.angular_velocity[j],
-                r_i: g.radius[i],
-                r_j: g.radius[j],
-            };
-            match contact(law, &pair) {
-                Some(c) => {
-                    o.event = 0;
-                    if !p.in_contact {
-                        p.in_contact = true;
-                        let dv = [g.velocity[i][0] - g.velocity[j][0], g.velocity[i][1] - g.velocity[j][1], g.velocity[i][2] - g.velocity[j][2]];
-                        let dx = [g.position[j][0] - g.position[i][0], g.position[j][1] - g.position[i][1], g.position[j][2] - g.position[i][2]];
-                        let vn = (dv[0] * dx[0] + dv[1] * dx[1] + dv[2] * dx[2]) / d2(&g.position[i], &g.position[j]).sqrt();
-                        o.event = if vn < v_stick { 1 } else { 2 };
-                    }
-                    o.force_i = c.force_i;
-                    o.torque_i = c.torque_i;
-                    o.torque_j = c.torque_j;
-                    o.overlap = c.overlap;
-                }
-                None => {
-                    *o = PairOut { overlap: -1.0, event: if p.in_contact { 3 } else { 0 }, ..Default::default() };
-                    p.in_contact = false;
-                }
+            let (xi, xj) = (&g.position[i], &g.position[j]);
+            let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+            let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
+            if dd >= p.r_sum2 || dd == 0.0 {
+                *o = PairOut::default();
+                *tj = [0.0; 3];
+                *ov = -1.0;
+                let ev = if p.in_contact { 3 } else { 0 };
+                p.in_contact = false;
+                return ev;
             }
+            let d = dd.sqrt();
+            let overlap = p.r_sum - d;
+            let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
+            let v_rel = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+            let c = contact_with(law, k, d_vec, d, overlap, v_rel, g.angular_velocity[i], g.angular_velocity[j]);
+            let mut ev = 0;
+            if !p.in_contact {
+                p.in_contact = true;
+                let vn = (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d;
+                ev = if vn < v_stick { 1 } else { 2 };
+            }
+            o.force_i = c.force_i;
+            o.torque_i = c.torque_i;
+            *tj = c.torque_j;
+            *ov = overlap;
+            ev
         };
-        if self.parallel {
-            self.pairs.par_iter_mut().zip(self.out.par_iter_mut()).with_min_len(CHUNK).for_each(|(p, o)| eval(p, o));
+        // event counts are integers: their parallel sum is exact in any order
+        let tally = |mut a: [u64; 3], ev: u8| {
+            if ev > 0 {
+                a[ev as usize - 1] += 1;
+            }
+            a
+        };
+        let [sub, sup, broken] = if self.parallel {
+            self.pairs
+                .par_iter_mut()
+                .zip(self.consts.par_iter())
+                .zip(self.out.par_iter_mut())
+                .zip(self.out_torque_j.par_iter_mut())
+                .zip(self.out_overlap.par_iter_mut())
+                .with_min_len(CHUNK)
+                .fold(|| [0u64; 3], |a, ((((p, k), o), tj), ov)| tally(a, eval(p, k, o, tj, ov)))
+                .reduce(|| [0u64; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]])
         } else {
-            for (p, o) in self.pairs.iter_mut().zip(self.out.iter_mut()) {
-                eval(p, o);
+            let mut a = [0u64; 3];
+            for ((((p, k), o), tj), ov) in self
+                .pairs
+                .iter_mut()
+                .zip(self.consts.iter())
+                .zip(self.out.iter_mut())
+                .zip(self.out_torque_j.iter_mut())
+                .zip(self.out_overlap.iter_mut())
+            {
+                a = tally(a, eval(p, k, o, tj, ov));
             }
-        }
-        for o in &self.out {
-            match o.event {
-                1 | 2 => {
-                    self.counters.bonds_formed += 1;
-                    self.counters.bonds += 1;
-                    if o.event == 1 {
-                        self.counters.subcritical_collisions += 1;
-                    } else {
-                        self.counters.supercritical_collisions += 1;
-                    }
-                }
-                3 => {
-                    self.counters.bonds_broken += 1;
-                    self.counters.bonds -= 1;
-                }
-                _ => {}
-            }
-        }
+            a
+        };
+        self.counters.bonds_formed += sub + sup;
+        self.counters.subcritical_collisions += sub;
+        self.counters.supercritical_collisions += sup;
+        self.counters.bonds += sub + sup;
+        self.counters.bonds_broken += broken;
+        self.counters.bonds -= broken.min(self.counters.bonds);
+        let t1 = std::time::Instant::now();
+        self.timers.pairs_s += (t1 - t0).as_secs_f64();
         // per grain, its pairs in a fixed order: the same sums whatever the thread count
-        let (out, gp, off) = (&self.out, &self.grain_pairs, &self.grain_offsets);
-        let sum = |i: usize, f: &mut V3, t: &mut V3| {
-            *f = g.external_force[i];
-            *t = g.external_torque[i];
-            for &(k, is_i) in &gp[off[i]..off[i + 1]] {
-                let o = &out[k as usize];
-                if o.overlap <= 0.0 {
-                    continue;
-                }
-                let (sf, tq) = if is_i { (1.0, &o.torque_i) } else { (-1.0, &o.torque_j) };
+        let (out, out_tj, ai, aj, ajs) = (&self.out, &self.out_torque_j, &self.as_i_start, &self.as_j, &self.as_j_start);
+        let g = &mut self.grains;
+        let (fe, te, im, ii) = (&g.external_force, &g.external_torque, &g.inv_mass, &g.inv_inertia);
+        let sum = |i: usize, f: &mut V3, t: &mut V3, v: &mut V3, w: &mut V3| {
+            *f = fe[i];
+            *t = te[i];
+            for o in &out[ai[i] as usize..ai[i + 1] as usize] {
                 for d in 0..3 {
-                    f[d] += sf * o.force_i[d];
+                    f[d] += o.force_i[d];
+                    t[d] += o.torque_i[d];
+                }
+            }
+            for &k in &aj[ajs[i] as usize..ajs[i + 1] as usize] {
+                let (fo, tq) = (&out[k as usize].force_i, &out_tj[k as usize]);
+                for d in 0..3 {
+                    f[d] -= fo[d];
                     t[d] += tq[d];
+                }
+            }
+            if let Some(dt) = kick_dt {
+                for d in 0..3 {
+                    v[d] += 0.5 * dt * f[d] * im[i];
+                    w[d] += 0.5 * dt * t[d] * ii[i];
                 }
             }
         };
@@ -360,40 +484,62 @@ impl Dem {
             self.force
                 .par_iter_mut()
                 .zip(self.torque.par_iter_mut())
+                .zip(g.velocity.par_iter_mut())
+                .zip(g.angular_velocity.par_iter_mut())
                 .enumerate()
                 .with_min_len(CHUNK)
-                .for_each(|(i, (f, t))| sum(i, f, t));
+                .for_each(|(i, (((f, t), v), w))| sum(i, f, t, v, w));
         } else {
-            for (i, (f, t)) in self.force.iter_mut().zip(self.torque.iter_mut()).enumerate() {
-                sum(i, f, t);
+            for (i, (((f, t), v), w)) in self
+                .force
+                .iter_mut()
+                .zip(self.torque.iter_mut())
+                .zip(g.velocity.iter_mut())
+                .zip(g.angular_velocity.iter_mut())
+                .enumerate()
+            {
+                sum(i, f, t, v, w);
             }
         }
+        self.timers.gather_s += t1.elapsed().as_secs_f64();
     }
 
     /// (kinetic + contact potential − external work, kinetic + adhesion scale) (J).
     fn energy(&self) -> (f64, f64) {
-        let (mut potential, mut adhesion) = (0.0, 0.0);
-        for (p, o) in self.pairs.iter().zip(&self.out) {
-            if o.overlap > 0.0 {
+        let (consts, ovs) = (&self.consts, &self.out_overlap);
+        let g = &self.grains;
+        let sq = |a: &V3| a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+        // fixed chunks summed in order: the same bits for any thread count
+        let pair_terms = |k: usize| {
+            let ov = ovs[k];
+            if ov > 0.0 {
                 // Hertz (2/3)E√r (2/5)δ^{5/2} minus adhesion F_adh δ
-                potential += 4.0 / 15.0 * self.law.effective_modulus * p.r_red.sqrt() * o.overlap.powf(2.5) - p.f_adh * o.overlap;
-                adhesion += p.f_adh * o.overlap;
+                let c = &consts[k];
+                (0.4 * c.k_hertz * ov * ov * ov.sqrt() - c.f_adh * ov, c.f_adh * ov)
+            } else {
+                (0.0, 0.0)
             }
-        }
-        let ke = self.grains.kinetic_energy();
+        };
+        let kinetic = |i: usize| {
+            let inertia = 0.4 * g.mass[i] * g.radius[i] * g.radius[i];
+            (0.5 * g.mass[i] * sq(&g.velocity[i]) + 0.5 * inertia * sq(&g.angular_velocity[i]), 0.0)
+        };
+        let (potential, adhesion) = chunked_sum(ovs.len(), self.parallel, &pair_terms);
+        let (ke, _) = chunked_sum(g.len(), self.parallel, &kinetic);
         (ke + potential - self.external_work_J, ke + adhesion)
     }
 
-    /// The largest overlap relative to the reduced radius, with its pair.
+    /// The largest overlap relative to the reduced radius, with its pair
+    /// (ties to the first pair: the same for any thread count).
     fn worst_overlap(&self) -> (f64, u32, u32) {
-        let mut worst = (0.0, 0, 0);
-        for (p, o) in self.pairs.iter().zip(&self.out) {
-            let f = o.overlap / p.r_red;
-            if f > worst.0 {
-                worst = (f, p.i, p.j);
-            }
-        }
-        worst
+        let f = |k: usize| (self.out_overlap[k] / self.consts[k].r_red, k);
+        let better = |a: (f64, usize), b: (f64, usize)| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a };
+        let (w, k) = if self.parallel {
+            (0..self.pairs.len()).into_par_iter().with_min_len(CHUNK).map(f).reduce(|| (0.0, usize::MAX), better)
+        } else {
+            (0..self.pairs.len()).map(f).fold((0.0, usize::MAX), better)
+        };
+        if w > 0.0 { (w, self.pairs[k].i, self.pairs[k].j) } else { (0.0, 0, 0) }
     }
 
     /// Non-finite state, an energy jump (the contacts only dissipate) or an
@@ -401,9 +547,13 @@ impl Dem {
     fn check(&mut self) -> Result<()> {
         let g = &self.grains;
         let dt = self.time_step_s;
-        if let Some(i) = (0..g.len()).find(|&i| {
-            !(g.position[i].iter().chain(&g.velocity[i]).chain(&g.angular_velocity[i]).all(|v| v.is_finite()))
-        }) {
+        let bad = |i: &usize| !(g.position[*i].iter().chain(&g.velocity[*i]).chain(&g.angular_velocity[*i]).all(|v| v.is_finite()));
+        let first_bad = if self.parallel {
+            (0..g.len()).into_par_iter().with_min_len(CHUNK).find_first(bad)
+        } else {
+            (0..g.len()).find(bad)
+        };
+        if let Some(i) = first_bad {
             return Err(Error::Numerical(format!(
                 "DEM step {} (t = {} s, time step {} s): grain {i} has a non-finite state",
                 self.counters.steps, self.time_s, dt
@@ -444,6 +594,7 @@ impl Dem {
 
     /// One velocity-Verlet step (forces from the half-step velocities).
     pub fn step(&mut self) -> Result<()> {
+        let t_start = std::time::Instant::now();
         let dt = self.time_step_s;
         let (force, torque, at_rebuild) = (&self.force, &self.torque, &self.at_rebuild);
         let g = &mut self.grains;
@@ -459,54 +610,53 @@ impl Dem {
             }
             (d2(x, &at_rebuild[i]), work)
         };
+        // fixed chunks: the work sums are added in chunk order (same bits for any thread count)
+        let chunk_result = |c: usize, x: &mut [V3], v: &mut [V3], w: &mut [V3]| -> (f64, f64) {
+            let mut acc = (0.0f64, 0.0f64);
+            for k in 0..x.len() {
+                let i = c * CHUNK + k;
+                let r = kick_drift(i, &mut x[k], &mut v[k], &mut w[k], g.inv_mass[i], g.inv_inertia[i], &g.external_force[i]);
+                acc = (acc.0.max(r.0), acc.1 + r.1);
+            }
+            acc
+        };
         let (max_disp2, work) = if self.parallel {
+            self.chunk_buf.clear();
             g.position
-                .par_iter_mut()
-                .zip(g.velocity.par_iter_mut())
-                .zip(g.angular_velocity.par_iter_mut())
+                .par_chunks_mut(CHUNK)
+                .zip(g.velocity.par_chunks_mut(CHUNK))
+                .zip(g.angular_velocity.par_chunks_mut(CHUNK))
                 .enumerate()
-                .with_min_len(CHUNK)
-                .map(|(i, ((x, v), w))| kick_drift(i, x, v, w, g.inv_mass[i], g.inv_inertia[i], &g.external_force[i]))
-                .collect::<Vec<_>>()
-                .into_iter()
-                .fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1 + b.1))
+                .map(|(c, ((x, v), w))| chunk_result(c, x, v, w))
+                .collect_into_vec(&mut self.chunk_buf);
+            self.chunk_buf.iter().fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1 + b.1))
         } else {
             let mut acc = (0.0f64, 0.0f64);
-            for i in 0..g.len() {
-                let r = kick_drift(i, &mut g.position[i], &mut g.velocity[i], &mut g.angular_velocity[i], g.inv_mass[i], g.inv_inertia[i], &g.external_force[i]);
+            for (c, ((x, v), w)) in
+                g.position.chunks_mut(CHUNK).zip(g.velocity.chunks_mut(CHUNK)).zip(g.angular_velocity.chunks_mut(CHUNK)).enumerate()
+            {
+                let r = chunk_result(c, x, v, w);
                 acc = (acc.0.max(r.0), acc.1 + r.1);
             }
             acc
         };
         self.external_work_J += work;
+        self.timers.drift_s += t_start.elapsed().as_secs_f64();
         if 4.0 * max_disp2 > self.skin_m * self.skin_m {
+            let t = std::time::Instant::now();
             self.rebuild();
+            self.timers.rebuild_s += t.elapsed().as_secs_f64();
         }
-        self.compute_forces();
-        let (force, torque) = (&self.force, &self.torque);
-        let g = &mut self.grains;
-        let kick = |i: usize, v: &mut V3, w: &mut V3, im: f64, ii: f64| {
-            for k in 0..3 {
-                v[k] += 0.5 * dt * force[i][k] * im;
-                w[k] += 0.5 * dt * torque[i][k] * ii;
-            }
-        };
-        if self.parallel {
-            g.velocity
-                .par_iter_mut()
-                .zip(g.angular_velocity.par_iter_mut())
-                .enumerate()
-                .with_min_len(CHUNK)
-                .for_each(|(i, (v, w))| kick(i, v, w, g.inv_mass[i], g.inv_inertia[i]));
-        } else {
-            for i in 0..g.len() {
-                kick(i, &mut g.velocity[i], &mut g.angular_velocity[i], g.inv_mass[i], g.inv_inertia[i]);
-            }
-        }
+        self.compute_forces(Some(dt));
+        let t_kick = std::time::Instant::now();
+        self.timers.kick_s += t_kick.elapsed().as_secs_f64();
         self.time_s += dt;
         self.counters.steps += 1;
         if self.counters.steps % self.check_interval == 0 {
-            self.check()?;
+            let t = std::time::Instant::now();
+            let r = self.check();
+            self.timers.check_s += t.elapsed().as_secs_f64();
+            r?;
         }
         Ok(())
     }

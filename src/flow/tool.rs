@@ -13,6 +13,9 @@ use serde_json::json;
 use std::f64::consts::PI;
 use std::path::Path;
 
+/// The config sections `dustball-flow` reads.
+pub const SECTIONS: &[&str] = &["flow", "radiation", "atmosphere", "trajectory", "thermal", "material"];
+
 /// What the command line asks for.
 #[derive(Debug, Clone, Default)]
 pub struct Request {
@@ -95,7 +98,7 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
         Some(r) => sphere_area(r),
         None => projected_area(&grid, 1024),
     };
-    let mut meta = ArtifactMeta::new("dustball-flow", cfg, &["flow", "atmosphere", "trajectory", "thermal"], Some(flow_cfg.seed));
+    let mut meta = ArtifactMeta::new("dustball-flow", cfg, SECTIONS, Some(flow_cfg.seed));
     if let Some(p) = &input {
         meta.inputs.insert("aggregate.parquet".into(), crate::io::file_hash(p)?);
     }
@@ -143,8 +146,9 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
     }
     if req.view_factors {
         let rays = req.rays_per_grain.unwrap_or(cfg.radiation.rays_per_grain).max(1);
-        let vf = view_factors(&grid, rays, cfg.radiation.seed);
-        let mut vmeta = ArtifactMeta::new("dustball-flow", cfg, &["radiation"], Some(cfg.radiation.seed));
+        let vgrid = SphereGrid::with_cell_factor(&centres, &radii, crate::geometry::grid::VIEW_FACTOR_CELL);
+        let vf = view_factors(&vgrid, rays, cfg.radiation.seed);
+        let mut vmeta = ArtifactMeta::new("dustball-flow", cfg, SECTIONS, Some(cfg.radiation.seed));
         vmeta.inputs = meta.inputs.clone();
         write_view_factors(run_dir, &ids, &radii, &vf, &vmeta)?;
         let mean_escape = vf.escape.iter().sum::<f64>() / vf.len() as f64;

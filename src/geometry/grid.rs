@@ -23,6 +23,9 @@ pub struct Hit {
     pub t: f64,
 }
 
+/// Cell edge, in mean grain diameters, of the grid the view factors trace.
+pub const VIEW_FACTOR_CELL: f64 = 1.5;
+
 /// No sphere to skip.
 pub const NO_SPHERE: u32 = u32::MAX;
 
@@ -85,10 +88,17 @@ pub struct SphereGrid {
 }
 
 impl SphereGrid {
-    /// Builds the grid; the cell edge is 1.5 mean grain diameters (the fastest
-    /// of 1, 1.5 and 2 for the view factors of draconid96), enlarged if
-    /// the grid would have more than 32 cells per sphere (a sparse cloud).
+    /// Builds the grid with cells of one mean grain diameter (the fastest for
+    /// the free-molecular solver on draconid96; see [`Self::with_cell_factor`]).
     pub fn new(centres: &[[f64; 3]], radii: &[f64]) -> Self {
+        Self::with_cell_factor(centres, radii, 1.0)
+    }
+
+    /// Builds the grid with a cell edge of `factor` mean grain diameters,
+    /// enlarged if the grid would have more than 32 cells per sphere (a sparse
+    /// cloud). On draconid96 the free-molecular solver is fastest at 1, the
+    /// view factors at 1.5 ([`VIEW_FACTOR_CELL`]), by about 10 % each.
+    pub fn with_cell_factor(centres: &[[f64; 3]], radii: &[f64], factor: f64) -> Self {
         assert_eq!(centres.len(), radii.len());
         assert!(!centres.is_empty(), "a sphere grid needs at least one sphere");
         let n = centres.len();
@@ -107,7 +117,7 @@ impl SphereGrid {
             lo[k] -= pad;
             hi[k] += pad;
         }
-        let mut cell = 1.5 * mean_d;
+        let mut cell = factor * mean_d;
         let dims_for = |cell: f64| -> [usize; 3] {
             let mut d = [1usize; 3];
             for k in 0..3 {

@@ -199,8 +199,151 @@ pub fn contact(law: &ContactLaw, p: &Pair) -> Option<ContactResult> {
     Some(res)
 }
 
+/// The constants of one pair, computed once per neighbour-list build (the
+/// many-grain DEM evaluates [`contact_with`] with them; [`contact`] recomputes
+/// them each call and is the reference the tests compare against).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairConstants {
+    pub r_red: f64,
+    /// F_adh of Eq. 1 (N).
+    pub f_adh: f64,
+    /// (2/3) E/(1−ν²) √r_red of Eq. 25.
+    pub k_hertz: f64,
+    /// r_i/(r_i + r_j) and r_j/(r_i + r_j): the contact point's lever ratios.
+    pub lever_i: f64,
+    pub lever_j: f64,
+    /// η_roll = η_twist.
+    pub eta_rot: f64,
+    /// Sliding cap per unit overlap, (G/2) r_red.
+    pub slide_cap_per_overlap: f64,
+    /// Twisting cap per δ^{3/2}, G r_red^{3/2} / 3π.
+    pub twist_cap_per_overlap32: f64,
+    /// Rolling cap 2 F_adh ξ_yield.
+    pub roll_cap: f64,
+}
+
+impl PairConstants {
+    pub fn new(law: &ContactLaw, r_i: f64, r_j: f64) -> Self {
+        let r_red = reduced_radius(r_i, r_j);
+        let f_adh = adhesion_force(law.surface_energy, r_red);
+        PairConstants {
+            r_red,
+            f_adh,
+            k_hertz: 2.0 / 3.0 * law.effective_modulus * r_red.sqrt(),
+            lever_i: r_i / (r_i + r_j),
+            lever_j: r_j / (r_i + r_j),
+            eta_rot: law.rotational_damping(r_red),
+            slide_cap_per_overlap: 0.5 * law.shear_modulus * r_red,
+            twist_cap_per_overlap32: law.shear_modulus / (3.0 * std::f64::consts::PI) * r_red * r_red.sqrt(),
+            roll_cap: law.rolling_cap(r_red),
+        }
+    }
+}
+
+/// Eqs. 24–29 for a pair already known to overlap, `d_vec` = x_j − x_i with
+/// |d_vec| = `d` > 0 and overlap = r_i + r_j − d > 0: the same arithmetic as
+/// [`contact`] with the pair's constants precomputed.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn contact_with(
+    law: &ContactLaw,
+    k: &PairConstants,
+    d_vec: V3,
+    d: f64,
+    overlap: f64,
+    v_rel: V3,
+    w_i: V3,
+    w_j: V3,
+) -> ContactResult {
+    let n = scale(d_vec, 1.0 / d);
+    let a_i = d * k.lever_i;
+    let a_j = d * k.lever_j;
+    let v_n = dot(v_rel, n);
+    let sd = overlap.sqrt();
+    let rep = (k.k_hertz * (overlap * sd + law.dissipation * v_n * sd)).max(0.0);
+    let mut force = scale(n, k.f_adh - rep);
+    let mut res = ContactResult { overlap, ..Default::default() };
+    let v_c = add(v_rel, cross(add(scale(w_i, a_i), scale(w_j, a_j)), n));
+    let v_t = sub(v_c, scale(n, dot(v_c, n)));
+    let vt2 = dot(v_t, v_t);
+    let mut torque_i = [0.0; 3];
+    let mut torque_j = [0.0; 3];
+    if vt2 > 0.0 {
+        let cap = k.slide_cap_per_overlap * overlap;
+        let eta = law.tangential_damping;
+        res.sliding_capped = eta * eta * vt2 > cap * cap;
+        let f_t = if res.sliding_capped { scale(v_t, -cap / vt2.sqrt()) } else { scale(v_t, -eta) };
+        force = add(force, f_t);
+        torque_i = cross(scale(n, a_i), f_t);
+        torque_j = cross(scale(n, a_j), f_t);
+    }
+    let w_rel = sub(w_i, w_j);
+    let w_tw = scale(n, dot(w_rel, n));
+    let w_ro = sub(w_rel, w_tw);
+    let eta = k.eta_rot;
+    let mut m_rot = [0.0; 3];
+    let tw2 = dot(w_tw, w_tw);
+    if tw2 > 0.0 {
+        let cap = k.twist_cap_per_overlap32 * overlap * sd;
+        res.twisting_capped = eta * eta * tw2 > cap * cap;
+        m_rot = add(m_rot, if res.twisting_capped { scale(w_tw, -cap / tw2.sqrt()) } else { scale(w_tw, -eta) });
+    }
+    let ro2 = dot(w_ro, w_ro);
+    if ro2 > 0.0 {
+        let cap = k.roll_cap;
+        res.rolling_capped = eta * eta * ro2 > cap * cap;
+        m_rot = add(m_rot, if res.rolling_capped { scale(w_ro, -cap / ro2.sqrt()) } else { scale(w_ro, -eta) });
+    }
+    res.force_i = force;
+    res.torque_i = add(torque_i, m_rot);
+    res.torque_j = sub(torque_j, m_rot);
+    res
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn precomputed_kernel_equals_the_reference_kernel() {
+        use rand::{RngExt, SeedableRng};
+        let l = law();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut u = |a: f64| a * (2.0 * rng.random::<f64>() - 1.0);
+        for case in 0..2000 {
+            let (ri, rj) = (10e-6 + u(5e-6), 30e-6 + u(20e-6));
+            let dir = {
+                let v = [u(1.0), u(1.0), u(1.0)];
+                scale(v, 1.0 / norm(v))
+            };
+            let overlap = 1e-10 + (1e-8 + u(1e-8)).abs();
+            let x_i = [u(1e-3), u(1e-3), u(1e-3)];
+            let x_j = add(x_i, scale(dir, ri + rj - overlap));
+            let speed = if case % 2 == 0 { 1e-3 } else { 10.0 };
+            let p = Pair {
+                x_i,
+                x_j,
+                v_i: [u(speed), u(speed), u(speed)],
+                v_j: [u(speed), u(speed), u(speed)],
+                w_i: [u(1e4), u(1e4), u(1e4)],
+                w_j: [u(1e4), u(1e4), u(1e4)],
+                r_i: ri,
+                r_j: rj,
+            };
+            let a = contact(&l, &p).unwrap();
+            let d_vec = sub(p.x_j, p.x_i);
+            let d = norm(d_vec);
+            let ov = ri + rj - d;
+            let k = PairConstants::new(&l, ri, rj);
+            let b = contact_with(&l, &k, d_vec, d, ov, sub(p.v_i, p.v_j), p.w_i, p.w_j);
+            let close = |x: V3, y: V3| norm(sub(x, y)) <= 1e-12 * norm(x).max(1e-300);
+            assert!(close(a.force_i, b.force_i), "case {case}: {a:?} vs {b:?}");
+            assert!(close(a.torque_i, b.torque_i) && close(a.torque_j, b.torque_j), "case {case}");
+            assert_eq!(
+                (a.sliding_capped, a.twisting_capped, a.rolling_capped),
+                (b.sliding_capped, b.twisting_capped, b.rolling_capped)
+            );
+        }
+    }
+
     use super::*;
     use crate::dem::contact::equilibrium_overlap;
 
