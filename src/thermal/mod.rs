@@ -1,6 +1,8 @@
 //! Heat balance of a grain (Sects. 2.4–2.5). Pure kernel functions shared by the
 //! entry stage and the separated-grain ablation stage.
 
+pub mod network;
+
 use crate::constants::STEFAN_BOLTZMANN;
 
 /// T_env of Eq. 12: the radiative-equilibrium temperature of a body at 1 au,
