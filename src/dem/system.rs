@@ -181,8 +181,9 @@ pub struct Dem {
     out: Vec<PairOut>,
     /// The moment on j of each pair.
     out_torque_j: Vec<V3>,
-    /// The overlap of each pair (m), ≤ 0 without contact.
-    out_overlap: Vec<f64>,
+    /// Largest overlap / r_red of the last pair loop, with its pair.
+    worst: (f64, u32, u32),
+
     /// For each grain, its pairs (index, grain is the pair's i) in a fixed order.
     /// Pairs are sorted by (i, j): grain i's pairs as the first grain are
     /// `as_i_start[i]..as_i_start[i + 1]`; its pairs as the second grain are
@@ -270,7 +271,8 @@ impl Dem {
             consts: vec![],
             out: vec![],
             out_torque_j: vec![],
-            out_overlap: vec![],
+            worst: (0.0, 0, 0),
+
             as_i_start: vec![0; n + 1],
             as_j: vec![],
             as_j_start: vec![0; n + 1],
@@ -371,7 +373,7 @@ impl Dem {
         self.pairs = pairs;
         self.out = vec![PairOut::default(); self.pairs.len()];
         self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
-        self.out_overlap = vec![-1.0; self.pairs.len()];
+
         self.at_rebuild = g.position.clone();
         self.counters.neighbour_rebuilds += 1;
     }
@@ -384,7 +386,8 @@ impl Dem {
         let law = &self.law;
         let v_stick = self.sticking_speed_m_s;
         // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
-        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3, ov: &mut f64| -> u8 {
+        // returns the event and the overlap relative to r_red (0 without contact)
+        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64) {
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&g.position[i], &g.position[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -392,10 +395,9 @@ impl Dem {
             if dd >= p.r_sum2 || dd == 0.0 {
                 *o = PairOut::default();
                 *tj = [0.0; 3];
-                *ov = -1.0;
                 let ev = if p.in_contact { 3 } else { 0 };
                 p.in_contact = false;
-                return ev;
+                return (ev, 0.0);
             }
             let d = dd.sqrt();
             let overlap = p.r_sum - d;
@@ -411,40 +413,52 @@ impl Dem {
             o.force_i = c.force_i;
             o.torque_i = c.torque_i;
             *tj = c.torque_j;
-            *ov = overlap;
-            ev
+            (ev, overlap / k.r_red)
         };
-        // event counts are integers: their parallel sum is exact in any order
-        let tally = |mut a: [u64; 3], ev: u8| {
+        // event counts are integers: their parallel sum is exact in any order;
+        // the worst overlap (relative to r_red) is a max with ties to the lower
+        // pair index: also order independent
+        type Acc = ([u64; 3], f64, usize);
+        let tally = |mut a: Acc, (ev, rel, k): (u8, f64, usize)| {
             if ev > 0 {
-                a[ev as usize - 1] += 1;
+                a.0[ev as usize - 1] += 1;
+            }
+            if rel > a.1 || (rel == a.1 && k < a.2) {
+                a.1 = rel;
+                a.2 = k;
             }
             a
         };
-        let [sub, sup, broken] = if self.parallel {
+        let merge = |a: Acc, b: Acc| -> Acc {
+            let ([x0, x1, x2], [y0, y1, y2]) = (a.0, b.0);
+            let w = if b.1 > a.1 || (b.1 == a.1 && b.2 < a.2) { (b.1, b.2) } else { (a.1, a.2) };
+            ([x0 + y0, x1 + y1, x2 + y2], w.0, w.1)
+        };
+        let none: Acc = ([0; 3], 0.0, usize::MAX);
+        let ([sub, sup, broken], worst, worst_k) = if self.parallel {
             self.pairs
                 .par_iter_mut()
                 .zip(self.consts.par_iter())
                 .zip(self.out.par_iter_mut())
                 .zip(self.out_torque_j.par_iter_mut())
-                .zip(self.out_overlap.par_iter_mut())
+                .enumerate()
                 .with_min_len(CHUNK)
-                .fold(|| [0u64; 3], |a, ((((p, k), o), tj), ov)| tally(a, eval(p, k, o, tj, ov)))
-                .reduce(|| [0u64; 3], |a, b| [a[0] + b[0], a[1] + b[1], a[2] + b[2]])
+                .fold(|| none, |a, (idx, (((p, k), o), tj))| {
+                    let (ev, rel) = eval(p, k, o, tj);
+                    tally(a, (ev, rel, idx))
+                })
+                .reduce(|| none, merge)
         } else {
-            let mut a = [0u64; 3];
-            for ((((p, k), o), tj), ov) in self
-                .pairs
-                .iter_mut()
-                .zip(self.consts.iter())
-                .zip(self.out.iter_mut())
-                .zip(self.out_torque_j.iter_mut())
-                .zip(self.out_overlap.iter_mut())
+            let mut a = none;
+            for (idx, (((p, k), o), tj)) in
+                self.pairs.iter_mut().zip(self.consts.iter()).zip(self.out.iter_mut()).zip(self.out_torque_j.iter_mut()).enumerate()
             {
-                a = tally(a, eval(p, k, o, tj, ov));
+                let (ev, rel) = eval(p, k, o, tj);
+                a = tally(a, (ev, rel, idx));
             }
             a
         };
+        self.worst = if worst > 0.0 { (worst, self.pairs[worst_k].i, self.pairs[worst_k].j) } else { (0.0, 0, 0) };
         self.counters.bonds_formed += sub + sup;
         self.counters.subcritical_collisions += sub;
         self.counters.supercritical_collisions += sup;
@@ -506,16 +520,18 @@ impl Dem {
 
     /// (kinetic + contact potential − external work, kinetic + adhesion scale) (J).
     fn energy(&self) -> (f64, f64) {
-        let (consts, ovs) = (&self.consts, &self.out_overlap);
+        let consts = &self.consts;
         let g = &self.grains;
+        let overlap = |k: usize| self.overlap(k);
         let sq = |a: &V3| a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
         // fixed chunks summed in order: the same bits for any thread count
         let pair_terms = |k: usize| {
-            let ov = ovs[k];
+            let ov = overlap(k);
             if ov > 0.0 {
                 // Hertz (2/3)E√r (2/5)δ^{5/2} minus adhesion F_adh δ
                 let c = &consts[k];
-                (0.4 * c.k_hertz * ov * ov * ov.sqrt() - c.f_adh * ov, c.f_adh * ov)
+                let f_adh = c.f_adh(&self.law);
+                (0.4 * c.k_hertz(&self.law) * ov * ov * ov.sqrt() - f_adh * ov, f_adh * ov)
             } else {
                 (0.0, 0.0)
             }
@@ -524,22 +540,25 @@ impl Dem {
             let inertia = 0.4 * g.mass[i] * g.radius[i] * g.radius[i];
             (0.5 * g.mass[i] * sq(&g.velocity[i]) + 0.5 * inertia * sq(&g.angular_velocity[i]), 0.0)
         };
-        let (potential, adhesion) = chunked_sum(ovs.len(), self.parallel, &pair_terms);
+        let (potential, adhesion) = chunked_sum(self.pairs.len(), self.parallel, &pair_terms);
         let (ke, _) = chunked_sum(g.len(), self.parallel, &kinetic);
         (ke + potential - self.external_work_J, ke + adhesion)
     }
 
-    /// The largest overlap relative to the reduced radius, with its pair
-    /// (ties to the first pair: the same for any thread count).
+    /// Overlap of pair k at the current positions (m); ≤ 0 without contact.
+    /// The same number the pair loop used this step (positions do not change
+    /// between the pair loop and the checks).
+    fn overlap(&self, k: usize) -> f64 {
+        let p = &self.pairs[k];
+        let (a, b) = (&self.grains.position[p.i as usize], &self.grains.position[p.j as usize]);
+        let dd = d2(a, b);
+        if dd >= p.r_sum2 || dd == 0.0 { -1.0 } else { p.r_sum - dd.sqrt() }
+    }
+
+    /// The largest overlap relative to the reduced radius, with its pair, as
+    /// the last pair loop found it.
     fn worst_overlap(&self) -> (f64, u32, u32) {
-        let f = |k: usize| (self.out_overlap[k] / self.consts[k].r_red, k);
-        let better = |a: (f64, usize), b: (f64, usize)| if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) { b } else { a };
-        let (w, k) = if self.parallel {
-            (0..self.pairs.len()).into_par_iter().with_min_len(CHUNK).map(f).reduce(|| (0.0, usize::MAX), better)
-        } else {
-            (0..self.pairs.len()).map(f).fold((0.0, usize::MAX), better)
-        };
-        if w > 0.0 { (w, self.pairs[k].i, self.pairs[k].j) } else { (0.0, 0, 0) }
+        self.worst
     }
 
     /// Non-finite state, an energy jump (the contacts only dissipate) or an

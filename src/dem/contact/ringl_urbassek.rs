@@ -201,42 +201,33 @@ pub fn contact(law: &ContactLaw, p: &Pair) -> Option<ContactResult> {
 
 /// The constants of one pair, computed once per neighbour-list build (the
 /// many-grain DEM evaluates [`contact_with`] with them; [`contact`] recomputes
-/// them each call and is the reference the tests compare against).
+/// them each call and is the reference the tests compare against). Only what
+/// needs a square root or a division is stored (24 bytes: the pair loop is
+/// bound by memory traffic); the rest is a product with a law constant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairConstants {
     pub r_red: f64,
-    /// F_adh of Eq. 1 (N).
-    pub f_adh: f64,
-    /// (2/3) E/(1−ν²) √r_red of Eq. 25.
-    pub k_hertz: f64,
-    /// r_i/(r_i + r_j) and r_j/(r_i + r_j): the contact point's lever ratios.
+    pub sqrt_r_red: f64,
+    /// r_i/(r_i + r_j): the contact point's lever ratio from grain i.
     pub lever_i: f64,
-    pub lever_j: f64,
-    /// η_roll = η_twist.
-    pub eta_rot: f64,
-    /// Sliding cap per unit overlap, (G/2) r_red.
-    pub slide_cap_per_overlap: f64,
-    /// Twisting cap per δ^{3/2}, G r_red^{3/2} / 3π.
-    pub twist_cap_per_overlap32: f64,
-    /// Rolling cap 2 F_adh ξ_yield.
-    pub roll_cap: f64,
 }
 
 impl PairConstants {
-    pub fn new(law: &ContactLaw, r_i: f64, r_j: f64) -> Self {
+    pub fn new(_law: &ContactLaw, r_i: f64, r_j: f64) -> Self {
         let r_red = reduced_radius(r_i, r_j);
-        let f_adh = adhesion_force(law.surface_energy, r_red);
-        PairConstants {
-            r_red,
-            f_adh,
-            k_hertz: 2.0 / 3.0 * law.effective_modulus * r_red.sqrt(),
-            lever_i: r_i / (r_i + r_j),
-            lever_j: r_j / (r_i + r_j),
-            eta_rot: law.rotational_damping(r_red),
-            slide_cap_per_overlap: 0.5 * law.shear_modulus * r_red,
-            twist_cap_per_overlap32: law.shear_modulus / (3.0 * std::f64::consts::PI) * r_red * r_red.sqrt(),
-            roll_cap: law.rolling_cap(r_red),
-        }
+        PairConstants { r_red, sqrt_r_red: r_red.sqrt(), lever_i: r_i / (r_i + r_j) }
+    }
+
+    /// F_adh of Eq. 1 (N).
+    #[inline]
+    pub fn f_adh(&self, law: &ContactLaw) -> f64 {
+        4.0 * std::f64::consts::PI * law.surface_energy * self.r_red
+    }
+
+    /// (2/3) E/(1−ν²) √r_red of Eq. 25.
+    #[inline]
+    pub fn k_hertz(&self, law: &ContactLaw) -> f64 {
+        2.0 / 3.0 * law.effective_modulus * self.sqrt_r_red
     }
 }
 
@@ -257,11 +248,12 @@ pub fn contact_with(
 ) -> ContactResult {
     let n = scale(d_vec, 1.0 / d);
     let a_i = d * k.lever_i;
-    let a_j = d * k.lever_j;
+    let a_j = d - a_i;
     let v_n = dot(v_rel, n);
     let sd = overlap.sqrt();
-    let rep = (k.k_hertz * (overlap * sd + law.dissipation * v_n * sd)).max(0.0);
-    let mut force = scale(n, k.f_adh - rep);
+    let f_adh = k.f_adh(law);
+    let rep = (k.k_hertz(law) * (overlap * sd + law.dissipation * v_n * sd)).max(0.0);
+    let mut force = scale(n, f_adh - rep);
     let mut res = ContactResult { overlap, ..Default::default() };
     let v_c = add(v_rel, cross(add(scale(w_i, a_i), scale(w_j, a_j)), n));
     let v_t = sub(v_c, scale(n, dot(v_c, n)));
@@ -269,7 +261,7 @@ pub fn contact_with(
     let mut torque_i = [0.0; 3];
     let mut torque_j = [0.0; 3];
     if vt2 > 0.0 {
-        let cap = k.slide_cap_per_overlap * overlap;
+        let cap = 0.5 * law.shear_modulus * k.r_red * overlap;
         let eta = law.tangential_damping;
         res.sliding_capped = eta * eta * vt2 > cap * cap;
         let f_t = if res.sliding_capped { scale(v_t, -cap / vt2.sqrt()) } else { scale(v_t, -eta) };
@@ -280,17 +272,17 @@ pub fn contact_with(
     let w_rel = sub(w_i, w_j);
     let w_tw = scale(n, dot(w_rel, n));
     let w_ro = sub(w_rel, w_tw);
-    let eta = k.eta_rot;
+    let eta = law.roll_twist_factor * k.r_red * k.r_red * law.tangential_damping;
     let mut m_rot = [0.0; 3];
     let tw2 = dot(w_tw, w_tw);
     if tw2 > 0.0 {
-        let cap = k.twist_cap_per_overlap32 * overlap * sd;
+        let cap = law.shear_modulus / (3.0 * std::f64::consts::PI) * k.r_red * k.sqrt_r_red * overlap * sd;
         res.twisting_capped = eta * eta * tw2 > cap * cap;
         m_rot = add(m_rot, if res.twisting_capped { scale(w_tw, -cap / tw2.sqrt()) } else { scale(w_tw, -eta) });
     }
     let ro2 = dot(w_ro, w_ro);
     if ro2 > 0.0 {
-        let cap = k.roll_cap;
+        let cap = 2.0 * f_adh * law.critical_rolling_displacement;
         res.rolling_capped = eta * eta * ro2 > cap * cap;
         m_rot = add(m_rot, if res.rolling_capped { scale(w_ro, -cap / ro2.sqrt()) } else { scale(w_ro, -eta) });
     }
