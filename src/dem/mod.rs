@@ -3,4 +3,5 @@
 
 pub mod collide;
 pub mod contact;
+pub mod rigid;
 pub mod system;
