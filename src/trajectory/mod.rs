@@ -5,6 +5,8 @@
 //! to that centre; with `"flat"` (the paper's frame) height is z and gravity
 //! is −z. In both, g = g0 (R/(R+h))².
 
+pub mod frame;
+
 use crate::config::{EarthModel, Trajectory};
 
 /// The Earth of the trajectory: height and gravity at a point of the Earth-fixed frame.
