@@ -1,6 +1,7 @@
 //! Stage 2: from the aggregate to the separated grains. So far the cheap model
 //! only: `[entry] mode = "instant-breakup"`.
 
+pub mod coupling;
 pub mod instant_breakup;
 
 use crate::aggregate::read_aggregate;
