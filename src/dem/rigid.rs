@@ -13,39 +13,8 @@
 
 use super::system::Grains;
 
-type V3 = [f64; 3];
-/// Row-major 3×3 matrix.
-pub type M3 = [[f64; 3]; 3];
-
-fn mat_vec(m: &M3, v: V3) -> V3 {
-    [
-        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
-        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
-        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
-    ]
-}
-
-fn mat_t_vec(m: &M3, v: V3) -> V3 {
-    [
-        m[0][0] * v[0] + m[1][0] * v[1] + m[2][0] * v[2],
-        m[0][1] * v[0] + m[1][1] * v[1] + m[2][1] * v[2],
-        m[0][2] * v[0] + m[1][2] * v[1] + m[2][2] * v[2],
-    ]
-}
-
-fn mat_mul(a: &M3, b: &M3) -> M3 {
-    let mut c = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
-            c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j];
-        }
-    }
-    c
-}
-
-fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
+use crate::geometry::vec3::{cross, mat_mul, mat_t_vec, mat_vec, V3};
+pub use crate::geometry::vec3::M3;
 
 /// The nearest-to-hand orthonormal matrix: Gram–Schmidt on the columns.
 fn orthonormalized(m: &M3) -> M3 {

@@ -130,8 +130,6 @@ pub struct Timers {
     pub pairs_s: f64,
     /// Summing the pair results per grain.
     pub gather_s: f64,
-    /// Second half kick (fused into the gather; only bookkeeping remains here).
-    pub kick_s: f64,
     /// Stability checks.
     pub check_s: f64,
 }
@@ -142,8 +140,6 @@ pub struct Timers {
 struct PairEntry {
     i: u32,
     j: u32,
-    /// (r_i + r_j)².
-    r_sum2: f64,
     r_sum: f64,
     in_contact: bool,
 }
@@ -203,27 +199,7 @@ pub struct Dem {
 /// the pair loop needs (a random order of 35k grains misses the cache at
 /// every neighbour).
 pub fn spatial_order(position: &[V3], cell: f64) -> Vec<usize> {
-    fn spread(mut v: u64) -> u64 {
-        v &= 0x1f_ffff;
-        v = (v | v << 32) & 0x1f00000000ffff;
-        v = (v | v << 16) & 0x1f0000ff0000ff;
-        v = (v | v << 8) & 0x100f00f00f00f00f;
-        v = (v | v << 4) & 0x10c30c30c30c30c3;
-        (v | v << 2) & 0x1249249249249249
-    }
-    let mut lo = [f64::INFINITY; 3];
-    for p in position {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-        }
-    }
-    let key = |p: &V3| {
-        let i = |k: usize| ((p[k] - lo[k]) / cell).floor().max(0.0) as u64;
-        spread(i(0)) << 2 | spread(i(1)) << 1 | spread(i(2))
-    };
-    let mut order: Vec<usize> = (0..position.len()).collect();
-    order.sort_by_key(|&i| (key(&position[i]), i));
-    order
+    crate::geometry::morton_order(position, cell)
 }
 
 /// Σ f(k) for k in 0..n as two sums, over fixed chunks of `CHUNK` added in
@@ -335,7 +311,7 @@ impl Dem {
                                 if d2(&g.position[i], &g.position[ju]) < cut * cut {
                                     let in_contact = old.get(&(i as u32, j)).copied().unwrap_or(false);
                                     let r_sum = g.radius[i] + g.radius[ju];
-                                    pairs.push(PairEntry { i: i as u32, j, r_sum2: r_sum * r_sum, r_sum, in_contact });
+                                    pairs.push(PairEntry { i: i as u32, j, r_sum, in_contact });
                                 }
                             }
                         }
@@ -369,7 +345,7 @@ impl Dem {
         self.as_i_start = as_i_start;
         self.as_j = as_j;
         self.as_j_start = as_j_start;
-        self.consts = pairs.iter().map(|p| PairConstants::new(&self.law, g.radius[p.i as usize], g.radius[p.j as usize])).collect();
+        self.consts = pairs.iter().map(|p| PairConstants::new(g.radius[p.i as usize], g.radius[p.j as usize])).collect();
         self.pairs = pairs;
         self.out = vec![PairOut::default(); self.pairs.len()];
         self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
@@ -392,7 +368,7 @@ impl Dem {
             let (xi, xj) = (&g.position[i], &g.position[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
             let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
-            if dd >= p.r_sum2 || dd == 0.0 {
+            if dd >= p.r_sum * p.r_sum || dd == 0.0 {
                 *o = PairOut::default();
                 *tj = [0.0; 3];
                 let ev = if p.in_contact { 3 } else { 0 };
@@ -552,7 +528,7 @@ impl Dem {
         let p = &self.pairs[k];
         let (a, b) = (&self.grains.position[p.i as usize], &self.grains.position[p.j as usize]);
         let dd = d2(a, b);
-        if dd >= p.r_sum2 || dd == 0.0 { -1.0 } else { p.r_sum - dd.sqrt() }
+        if dd >= p.r_sum * p.r_sum || dd == 0.0 { -1.0 } else { p.r_sum - dd.sqrt() }
     }
 
     /// The largest overlap relative to the reduced radius, with its pair, as
@@ -667,8 +643,6 @@ impl Dem {
             self.timers.rebuild_s += t.elapsed().as_secs_f64();
         }
         self.compute_forces(Some(dt));
-        let t_kick = std::time::Instant::now();
-        self.timers.kick_s += t_kick.elapsed().as_secs_f64();
         self.time_s += dt;
         self.counters.steps += 1;
         if self.counters.steps % self.check_interval == 0 {

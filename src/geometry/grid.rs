@@ -393,49 +393,11 @@ impl SphereGrid {
         })
     }
 
-    /// The sphere indices in the order of the cells of their centres (a
-    /// Morton curve): tracing the spheres in this order keeps the grid's data
-    /// of one region in cache.
+    /// The sphere indices in Morton order of their centres on the grid's
+    /// cells: tracing the spheres in this order keeps the grid's data of one
+    /// region in cache.
     pub fn spatial_order(&self) -> Vec<u32> {
-        fn spread(mut v: u64) -> u64 {
-            v &= 0x1f_ffff;
-            v = (v | v << 32) & 0x1f00000000ffff;
-            v = (v | v << 16) & 0x1f0000ff0000ff;
-            v = (v | v << 8) & 0x100f00f00f00f00f;
-            v = (v | v << 4) & 0x10c30c30c30c30c3;
-            (v | v << 2) & 0x1249249249249249
-        }
-        let key = |s: usize| -> u64 {
-            let c = self.centres[s];
-            let i = |k: usize| (((c[k] - self.lo[k]) / self.cell).floor().max(0.0) as u64).min(self.dims[k] as u64 - 1);
-            spread(i(0)) << 2 | spread(i(1)) << 1 | spread(i(2))
-        };
-        let mut order: Vec<u32> = (0..self.centres.len() as u32).collect();
-        order.sort_by_key(|&s| (key(s as usize), s));
-        order
-    }
-
-    /// A sphere other than `skip` that strictly contains the point, if any
-    /// (the point is buried in the solid, not on the union's surface).
-    pub fn containing(&self, p: [f64; 3], skip: u32) -> Option<u32> {
-        let mut idx = [0usize; 3];
-        for k in 0..3 {
-            if p[k] < self.lo[k] || p[k] > self.hi[k] {
-                return None;
-            }
-            idx[k] = (((p[k] - self.lo[k]) / self.cell).floor() as usize).min(self.dims[k] - 1);
-        }
-        let c = brick_index(self.bricks, idx[0], idx[1], idx[2]);
-        let (a, b) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-        self.items[a..b].iter().copied().find(|&s| {
-            if s == skip {
-                return false;
-            }
-            let q = self.centres[s as usize];
-            let r = self.radii[s as usize];
-            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            dot(d, d) < r * r
-        })
+        crate::geometry::morton_order(&self.centres, self.cell).into_iter().map(|i| i as u32).collect()
     }
 
     /// Brute-force first hit over all spheres (the reference of the tests).

@@ -14,8 +14,7 @@
 //! fictitious force −m_i a_frame; gravity, uniform over the meteoroid, cancels
 //! against the frame's share of it (`fictitious_force`).
 
-type V3 = [f64; 3];
-type M3 = [[f64; 3]; 3];
+use crate::geometry::vec3::{mat_t_vec, mat_vec, M3, V3};
 
 /// The following frame: Earth-fixed origin, velocity and acceleration; axes
 /// rows are the frame's x, y, z in Earth-fixed components.
@@ -28,20 +27,13 @@ pub struct FollowingFrame {
     pub time_s: f64,
 }
 
+// the axes' rows are the frame's unit vectors in Earth-fixed components
 fn to_frame(axes: &M3, v: V3) -> V3 {
-    [
-        axes[0][0] * v[0] + axes[0][1] * v[1] + axes[0][2] * v[2],
-        axes[1][0] * v[0] + axes[1][1] * v[1] + axes[1][2] * v[2],
-        axes[2][0] * v[0] + axes[2][1] * v[1] + axes[2][2] * v[2],
-    ]
+    mat_vec(axes, v)
 }
 
 fn to_earth(axes: &M3, v: V3) -> V3 {
-    [
-        axes[0][0] * v[0] + axes[1][0] * v[1] + axes[2][0] * v[2],
-        axes[0][1] * v[0] + axes[1][1] * v[1] + axes[2][1] * v[2],
-        axes[0][2] * v[0] + axes[1][2] * v[1] + axes[2][2] * v[2],
-    ]
+    mat_t_vec(axes, v)
 }
 
 impl FollowingFrame {

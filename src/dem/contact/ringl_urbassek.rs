@@ -213,7 +213,7 @@ pub struct PairConstants {
 }
 
 impl PairConstants {
-    pub fn new(_law: &ContactLaw, r_i: f64, r_j: f64) -> Self {
+    pub fn new(r_i: f64, r_j: f64) -> Self {
         let r_red = reduced_radius(r_i, r_j);
         PairConstants { r_red, sqrt_r_red: r_red.sqrt(), lever_i: r_i / (r_i + r_j) }
     }
@@ -324,7 +324,7 @@ mod tests {
             let d_vec = sub(p.x_j, p.x_i);
             let d = norm(d_vec);
             let ov = ri + rj - d;
-            let k = PairConstants::new(&l, ri, rj);
+            let k = PairConstants::new(ri, rj);
             let b = contact_with(&l, &k, d_vec, d, ov, sub(p.v_i, p.v_j), p.w_i, p.w_j);
             let close = |x: V3, y: V3| norm(sub(x, y)) <= 1e-12 * norm(x).max(1e-300);
             assert!(close(a.force_i, b.force_i), "case {case}: {a:?} vs {b:?}");
