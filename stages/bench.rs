@@ -563,7 +563,7 @@ fn view_factor_bench(cfg: &dustball::Config, rays: &[u64]) {
     use dustball::geometry::grid::SphereGrid;
     use dustball::radiation::{radiative_heat, view_factors};
     let agg = exit_on_error(dustball::aggregate::build(cfg, &|_, _| {}));
-    let grid = SphereGrid::with_cell_factor(&agg.position, &agg.radius, dustball::geometry::grid::VIEW_FACTOR_CELL);
+    let grid = SphereGrid::new(&agg.position, &agg.radius);
     let n = agg.len();
     let area: Vec<f64> = agg.radius.iter().map(|r| 4.0 * std::f64::consts::PI * r * r).collect();
     // a test temperature field: 1500 K at the front (x min) to 300 K at the back

@@ -146,8 +146,7 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
     }
     if req.view_factors {
         let rays = req.rays_per_grain.unwrap_or(cfg.radiation.rays_per_grain).max(1);
-        let vgrid = SphereGrid::with_cell_factor(&centres, &radii, crate::geometry::grid::VIEW_FACTOR_CELL);
-        let vf = view_factors(&vgrid, rays, cfg.radiation.seed);
+        let vf = view_factors(&grid, rays, cfg.radiation.seed);
         let mut vmeta = ArtifactMeta::new("dustball-flow", cfg, SECTIONS, Some(cfg.radiation.seed));
         vmeta.inputs = meta.inputs.clone();
         write_view_factors(run_dir, &ids, &radii, &vf, &vmeta)?;

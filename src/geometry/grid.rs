@@ -23,9 +23,6 @@ pub struct Hit {
     pub t: f64,
 }
 
-/// Cell edge, in mean grain diameters, of the grid the view factors trace.
-pub const VIEW_FACTOR_CELL: f64 = 1.5;
-
 /// No sphere to skip.
 pub const NO_SPHERE: u32 = u32::MAX;
 
@@ -88,16 +85,16 @@ pub struct SphereGrid {
 }
 
 impl SphereGrid {
-    /// Builds the grid with cells of one mean grain diameter (the fastest for
-    /// the free-molecular solver on draconid96; see [`Self::with_cell_factor`]).
+    /// Builds the grid with cells of 1.5 mean grain diameters: on draconid96
+    /// the view factors are fastest there (of 1, 1.5 and 2) and the
+    /// free-molecular solver is as fast as at 1 (docs/benchmarks.md).
     pub fn new(centres: &[[f64; 3]], radii: &[f64]) -> Self {
-        Self::with_cell_factor(centres, radii, 1.0)
+        Self::with_cell_factor(centres, radii, 1.5)
     }
 
     /// Builds the grid with a cell edge of `factor` mean grain diameters,
     /// enlarged if the grid would have more than 32 cells per sphere (a sparse
-    /// cloud). On draconid96 the free-molecular solver is fastest at 1, the
-    /// view factors at 1.5 ([`VIEW_FACTOR_CELL`]), by about 10 % each.
+    /// cloud).
     pub fn with_cell_factor(centres: &[[f64; 3]], radii: &[f64], factor: f64) -> Self {
         assert_eq!(centres.len(), radii.len());
         assert!(!centres.is_empty(), "a sphere grid needs at least one sphere");
