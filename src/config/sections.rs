@@ -304,11 +304,15 @@ pub struct Thermal {
     /// Initial grain temperature (K). Default: T_env of Eq. 12 (278.4 K for ε = 1, E_0 = 1362 W m⁻²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_temperature_K: Option<f64>,
+    /// Relative temperature change that ends the Jacobi sweeps of a backward-Euler heat step (–). Default 1e-10.
+    pub tolerance: f64,
+    /// Most Jacobi sweeps per heat step. Default 200.
+    pub max_sweeps: u32,
 }
 
 impl Default for Thermal {
     fn default() -> Self {
-        Thermal { initial_temperature_K: None }
+        Thermal { initial_temperature_K: None, tolerance: 1e-10, max_sweeps: 200 }
     }
 }
 
@@ -322,12 +326,59 @@ pub struct Coupling {
     pub density_change: f64,
     /// Relative change of the meteoroid speed that asks for a new flow solution (–). Default 0.05.
     pub speed_change: f64,
+    /// Relative change of the free-stream temperature since the last solution that asks for a new one
+    /// (rescaling is exact only at a fixed speed ratio) (–). Default 0.1.
+    pub temperature_change: f64,
+    /// "auto" (rigid body while a DEM probe finds no yielding and negligible creep, else DEM), "dem" or "rigid".
+    pub mechanics: Mechanics,
+    /// Transient step: heat step, rigid-body step and history row of the rigid phase (s). Default 1e-3.
+    pub transient_step_s: f64,
+    /// DEM steps per transient step in the DEM phase (its heat step and history row). Default 1000.
+    pub dem_steps_per_transient_step: u64,
+    /// DEM steps of the probe that decides whether the aggregate may fly as a rigid body. Default 2000.
+    pub rigid_probe_steps: u64,
+    /// Largest rms grain velocity relative to the rigid motion, at the probe's end, for which the aggregate
+    /// flies as a rigid body (m/s). Default 5e-5 (5 µm of neglected creep per 0.1 s).
+    pub rigid_creep_speed_m_s: f64,
+    /// Largest fraction of the contacts at a friction cap (yielding) at the probe's end for which the
+    /// aggregate flies as a rigid body (–). Default 0.5: the rolling cap is reached at µm/s (docs/model.md), so yielding alone is not deformation; the creep speed decides.
+    pub rigid_max_yielding_fraction: f64,
+    /// Longest rigid flight before the next probe (s). Default 0.1.
+    pub rigid_max_interval_s: f64,
+    /// Rms change of the grains' distances to the centre of mass since the last view factors that asks
+    /// for new ones (m). Default 20e-6.
+    pub view_factor_deformation_m: f64,
 }
 
 impl Default for Coupling {
     fn default() -> Self {
-        Coupling { displacement_std_threshold_m: 50e-6, density_change: 0.05, speed_change: 0.05 }
+        Coupling {
+            displacement_std_threshold_m: 50e-6,
+            density_change: 0.05,
+            speed_change: 0.05,
+            temperature_change: 0.1,
+            mechanics: Mechanics::Auto,
+            transient_step_s: 1e-3,
+            dem_steps_per_transient_step: 1000,
+            rigid_probe_steps: 2000,
+            rigid_creep_speed_m_s: 5e-5,
+            rigid_max_yielding_fraction: 0.5,
+            rigid_max_interval_s: 0.1,
+            view_factor_deformation_m: 20e-6,
+        }
     }
+}
+
+/// Which mechanical model moves the grains in the coupled stage.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mechanics {
+    /// Rigid body while a DEM probe finds no contact yielding and negligible creep; DEM otherwise.
+    Auto,
+    /// DEM throughout (the paper).
+    Dem,
+    /// Rigid body throughout (no break-up: for tests and comparisons).
+    Rigid,
 }
 
 /// How the meteoroid breaks up in the entry stage.
@@ -337,21 +388,43 @@ pub enum EntryMode {
     /// Every grain released at `breakup_height_m` with the meteoroid's
     /// undecelerated velocity and the initial temperature (the cheap model).
     InstantBreakup,
+    /// The coupled flow–DEM–heat simulation of Sect. 3.3 (the paper).
+    Coupled,
 }
 
 /// `[entry]`: stage 2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Entry {
-    /// "instant-breakup" (the coupled DEM–flow entry is not implemented yet).
+    /// "coupled" (flow, DEM and heat coupled, Sect. 3.3) or "instant-breakup" (every grain released at once).
     pub mode: EntryMode,
     /// Height of the instant break-up (m). Default 120e3, where the paper's meteoroid had disintegrated (Sect. 4.3.4).
     pub breakup_height_m: f64,
+    /// The coupled stage ends below this height (m). Default 110e3 (the paper stopped at 119 km, Sect. 4.3.5).
+    pub min_height_m: f64,
+    /// The meteoroid counts as disintegrated when no fragment has more grains than this. Default 10.
+    pub disintegrated_max_grains: u32,
+    /// Simulated time between grain snapshots (s). Default 0.1.
+    pub snapshot_interval_s: f64,
+    /// Wall time between checkpoints (s). Default 600.
+    pub checkpoint_interval_s: f64,
+    /// Simulated time the DEM may run in all before the remaining grains are handed over as they are (s).
+    /// Absent: no limit (the paper). A budget for scenes that must finish in minutes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_dem_time_s: Option<f64>,
 }
 
 impl Default for Entry {
     fn default() -> Self {
-        Entry { mode: EntryMode::InstantBreakup, breakup_height_m: 120e3 }
+        Entry {
+            mode: EntryMode::Coupled,
+            breakup_height_m: 120e3,
+            min_height_m: 110e3,
+            disintegrated_max_grains: 10,
+            snapshot_interval_s: 0.1,
+            checkpoint_interval_s: 600.0,
+            max_dem_time_s: None,
+        }
     }
 }
 

@@ -182,9 +182,38 @@ impl Config {
         positive("coupling.displacement_std_threshold_m", c.displacement_std_threshold_m)?;
         positive("coupling.density_change", c.density_change)?;
         positive("coupling.speed_change", c.speed_change)?;
+        positive("coupling.temperature_change", c.temperature_change)?;
+        positive("coupling.transient_step_s", c.transient_step_s)?;
+        positive("coupling.rigid_creep_speed_m_s", c.rigid_creep_speed_m_s)?;
+        positive("coupling.rigid_max_interval_s", c.rigid_max_interval_s)?;
+        within("coupling.rigid_max_yielding_fraction", c.rigid_max_yielding_fraction, 0.0, 1.0, true, true)?;
+        positive("coupling.view_factor_deformation_m", c.view_factor_deformation_m)?;
+        if c.dem_steps_per_transient_step == 0 {
+            return Err(Error::value("coupling.dem_steps_per_transient_step", "0", "must be an integer >= 1"));
+        }
+        if c.rigid_probe_steps < 10 {
+            return Err(Error::value("coupling.rigid_probe_steps", &c.rigid_probe_steps.to_string(), "must be an integer >= 10"));
+        }
+        positive("thermal.tolerance", self.thermal.tolerance)?;
+        if self.thermal.max_sweeps == 0 {
+            return Err(Error::value("thermal.max_sweeps", "0", "must be an integer >= 1"));
+        }
 
         let e = &self.entry;
         positive("entry.breakup_height_m", e.breakup_height_m)?;
+        non_negative("entry.min_height_m", e.min_height_m)?;
+        if e.min_height_m >= self.trajectory.initial_height_m {
+            return Err(Error::value(
+                "entry.min_height_m",
+                num(e.min_height_m),
+                &format!("must be below trajectory.initial_height_m = {}", num(self.trajectory.initial_height_m)),
+            ));
+        }
+        positive("entry.snapshot_interval_s", e.snapshot_interval_s)?;
+        non_negative("entry.checkpoint_interval_s", e.checkpoint_interval_s)?;
+        if let Some(t) = e.max_dem_time_s {
+            non_negative("entry.max_dem_time_s", t)?;
+        }
         if e.breakup_height_m > self.trajectory.initial_height_m {
             return Err(Error::value(
                 "entry.breakup_height_m",

@@ -116,6 +116,8 @@ pub struct Counters {
     /// New contacts at or above it.
     pub supercritical_collisions: u64,
     pub neighbour_rebuilds: u64,
+    /// Contacts with a friction term at its cap (yielding) in the last step.
+    pub yielding_contacts: u64,
     pub steps: u64,
 }
 
@@ -272,6 +274,20 @@ impl Dem {
         d
     }
 
+    /// The contacts: (i, j, overlap δ, reduced radius), in pair order.
+    pub fn contacts(&self) -> Vec<(u32, u32, f64, f64)> {
+        let g = &self.grains;
+        self.pairs
+            .iter()
+            .zip(&self.consts)
+            .filter(|(p, _)| p.in_contact)
+            .map(|(p, k)| {
+                let d = d2(&g.position[p.i as usize], &g.position[p.j as usize]).sqrt();
+                (p.i, p.j, (p.r_sum - d).max(0.0), k.r_red)
+            })
+            .collect()
+    }
+
     /// Pairs in the neighbour list.
     pub fn pair_count(&self) -> usize {
         self.pairs.len()
@@ -363,7 +379,7 @@ impl Dem {
         let v_stick = self.sticking_speed_m_s;
         // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
         // returns the event and the overlap relative to r_red (0 without contact)
-        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64) {
+        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64, bool) {
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&g.position[i], &g.position[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -373,7 +389,7 @@ impl Dem {
                 *tj = [0.0; 3];
                 let ev = if p.in_contact { 3 } else { 0 };
                 p.in_contact = false;
-                return (ev, 0.0);
+                return (ev, 0.0, false);
             }
             let d = dd.sqrt();
             let overlap = p.r_sum - d;
@@ -389,16 +405,17 @@ impl Dem {
             o.force_i = c.force_i;
             o.torque_i = c.torque_i;
             *tj = c.torque_j;
-            (ev, overlap / k.r_red)
+            (ev, overlap / k.r_red, c.sliding_capped || c.twisting_capped || c.rolling_capped)
         };
         // event counts are integers: their parallel sum is exact in any order;
         // the worst overlap (relative to r_red) is a max with ties to the lower
         // pair index: also order independent
-        type Acc = ([u64; 3], f64, usize);
-        let tally = |mut a: Acc, (ev, rel, k): (u8, f64, usize)| {
+        type Acc = ([u64; 4], f64, usize);
+        let tally = |mut a: Acc, (ev, rel, capped, k): (u8, f64, bool, usize)| {
             if ev > 0 {
                 a.0[ev as usize - 1] += 1;
             }
+            a.0[3] += capped as u64;
             if rel > a.1 || (rel == a.1 && k < a.2) {
                 a.1 = rel;
                 a.2 = k;
@@ -406,12 +423,12 @@ impl Dem {
             a
         };
         let merge = |a: Acc, b: Acc| -> Acc {
-            let ([x0, x1, x2], [y0, y1, y2]) = (a.0, b.0);
+            let ([x0, x1, x2, x3], [y0, y1, y2, y3]) = (a.0, b.0);
             let w = if b.1 > a.1 || (b.1 == a.1 && b.2 < a.2) { (b.1, b.2) } else { (a.1, a.2) };
-            ([x0 + y0, x1 + y1, x2 + y2], w.0, w.1)
+            ([x0 + y0, x1 + y1, x2 + y2, x3 + y3], w.0, w.1)
         };
-        let none: Acc = ([0; 3], 0.0, usize::MAX);
-        let ([sub, sup, broken], worst, worst_k) = if self.parallel {
+        let none: Acc = ([0; 4], 0.0, usize::MAX);
+        let ([sub, sup, broken, capped], worst, worst_k) = if self.parallel {
             self.pairs
                 .par_iter_mut()
                 .zip(self.consts.par_iter())
@@ -420,8 +437,8 @@ impl Dem {
                 .enumerate()
                 .with_min_len(CHUNK)
                 .fold(|| none, |a, (idx, (((p, k), o), tj))| {
-                    let (ev, rel) = eval(p, k, o, tj);
-                    tally(a, (ev, rel, idx))
+                    let (ev, rel, capped) = eval(p, k, o, tj);
+                    tally(a, (ev, rel, capped, idx))
                 })
                 .reduce(|| none, merge)
         } else {
@@ -429,8 +446,8 @@ impl Dem {
             for (idx, (((p, k), o), tj)) in
                 self.pairs.iter_mut().zip(self.consts.iter()).zip(self.out.iter_mut()).zip(self.out_torque_j.iter_mut()).enumerate()
             {
-                let (ev, rel) = eval(p, k, o, tj);
-                a = tally(a, (ev, rel, idx));
+                let (ev, rel, capped) = eval(p, k, o, tj);
+                a = tally(a, (ev, rel, capped, idx));
             }
             a
         };
@@ -440,6 +457,7 @@ impl Dem {
         self.counters.supercritical_collisions += sup;
         self.counters.bonds += sub + sup;
         self.counters.bonds_broken += broken;
+        self.counters.yielding_contacts = capped;
         self.counters.bonds -= broken.min(self.counters.bonds);
         let t1 = std::time::Instant::now();
         self.timers.pairs_s += (t1 - t0).as_secs_f64();

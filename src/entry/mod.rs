@@ -1,8 +1,11 @@
-//! Stage 2: from the aggregate to the separated grains. So far the cheap model
-//! only: `[entry] mode = "instant-breakup"`.
+//! Stage 2: from the aggregate to the separated grains: the coupled
+//! flow–DEM–heat simulation (`[entry] mode = "coupled"`, Sect. 3.3) or the
+//! cheap model (`"instant-breakup"`).
 
+pub mod coupled;
 pub mod coupling;
 pub mod instant_breakup;
+pub mod output;
 
 use crate::aggregate::read_aggregate;
 use crate::config::{Config, EntryMode};
@@ -12,11 +15,13 @@ use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
 use std::path::Path;
 
 pub const STAGE: &str = "dustball-entry";
-/// Sections the instant break-up reads.
-pub const SECTIONS: &[&str] = &["material", "radiation", "thermal", "trajectory", "entry"];
+/// Sections the entry stage reads (the coupled mode reads them all; the
+/// instant break-up a subset, but one list keeps the Makefile's stamps simple).
+pub const SECTIONS: &[&str] =
+    &["material", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling", "entry"];
 
 /// The separated grains, in the `separated.parquet` schema.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Separated {
     pub grain_id: Vec<u32>,
     pub release_time_s: Vec<f64>,
@@ -42,24 +47,53 @@ pub struct Summary {
     pub grains: usize,
     pub release_time_s: f64,
     pub file: String,
+    /// The coupled stage's account of its run (absent for the instant break-up).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coupled: Option<output::CoupledSummary>,
+}
+
+/// Options of a run of the stage.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// Continue from the run directory's checkpoint.
+    pub resume: bool,
+    /// Show the progress bar.
+    pub progress: bool,
 }
 
 pub fn run(cfg: &Config, run_dir: &Path) -> Result<Summary> {
+    run_with(cfg, run_dir, RunOptions::default())
+}
+
+pub fn run_with(cfg: &Config, run_dir: &Path, opts: RunOptions) -> Result<Summary> {
     let input = run_dir.join(AGGREGATE.file);
     let grains = read_aggregate(&input)?;
-    let sep = match cfg.entry.mode {
-        EntryMode::InstantBreakup => instant_breakup::release(cfg, &grains),
-    };
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(AGGREGATE.file.into(), file_hash(&input)?);
     let path = run_dir.join(SEPARATED.file);
-    write_separated(&path, &sep, &meta)?;
-    Ok(Summary {
-        mode: "instant-breakup".into(),
-        grains: sep.len(),
-        release_time_s: sep.release_time_s.first().copied().unwrap_or(0.0),
-        file: path.display().to_string(),
-    })
+    match cfg.entry.mode {
+        EntryMode::InstantBreakup => {
+            let sep = instant_breakup::release(cfg, &grains);
+            write_separated(&path, &sep, &meta)?;
+            Ok(Summary {
+                mode: "instant-breakup".into(),
+                grains: sep.len(),
+                release_time_s: sep.release_time_s.first().copied().unwrap_or(0.0),
+                file: path.display().to_string(),
+                coupled: None,
+            })
+        }
+        EntryMode::Coupled => {
+            let c = output::run_coupled(cfg, run_dir, &grains, &meta, opts)?;
+            Ok(Summary {
+                mode: "coupled".into(),
+                grains: c.grains_handed_over,
+                release_time_s: c.last_release_time_s,
+                file: path.display().to_string(),
+                coupled: Some(c),
+            })
+        }
+    }
 }
 
 pub fn write_separated(path: &Path, s: &Separated, meta: &ArtifactMeta) -> Result<()> {

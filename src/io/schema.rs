@@ -74,6 +74,72 @@ pub const SEPARATED: TableSchema = TableSchema {
     ],
 };
 
+/// `entry_history.parquet`: one row per transient step of the coupled entry
+/// stage (Sect. 3.3). Counts of the DEM are cumulative since the start.
+pub const ENTRY_HISTORY: TableSchema = TableSchema {
+    file: "entry_history.parquet",
+    frame: EARTH,
+    columns: &[
+        col("time_s", DType::F64, "s", "time since the start of the trajectory"),
+        col("height_m", DType::F64, "m", "height of the followed fragment's centre of mass"),
+        col("speed_m_s", DType::F64, "m/s", "speed of the followed fragment (Earth-fixed)"),
+        col("density_kg_m3", DType::F64, "kg/m^3", "atmospheric density rho_a at that height"),
+        col("x_m", DType::F64, "m", "followed fragment's centre x (Earth-fixed)"),
+        col("y_m", DType::F64, "m", "followed fragment's centre y (Earth-fixed)"),
+        col("z_m", DType::F64, "m", "followed fragment's centre z (Earth-fixed, up)"),
+        col("deceleration_m_s2", DType::F64, "m/s^2", "aerodynamic deceleration of the followed fragment"),
+        col("porosity", DType::F64, "", "porosity of the largest fragment (hull of the sphere union), at the last flow solution"),
+        col("bonds", DType::U32, "", "grain contacts now"),
+        col("bonds_formed", DType::U32, "", "contacts formed since the start (collisions)"),
+        col("bonds_broken", DType::U32, "", "contacts broken since the start"),
+        col("supercritical_collisions", DType::U32, "", "new contacts above the sticking speed since the start"),
+        col("yielding_contacts", DType::U32, "", "contacts with a friction term at its cap (last DEM step)"),
+        col("largest_fragment_grains", DType::U32, "", "grains in the largest fragment (connected by contacts)"),
+        col("fragments", DType::U32, "", "fragments (connected components) in the domain"),
+        col("grains_in_domain", DType::U32, "", "grains not yet handed over"),
+        col("rotation_frequency_Hz", DType::F64, "Hz", "|omega| / 2 pi of the largest fragment as a rigid body"),
+        col("temperature_min_K", DType::F64, "K", "coldest grain in the domain"),
+        col("temperature_mean_K", DType::F64, "K", "mass-weighted mean grain temperature"),
+        col("temperature_max_K", DType::F64, "K", "hottest grain in the domain"),
+        col("mass_lost_kg", DType::F64, "kg", "mass ablated since the start"),
+        col("rigid", DType::Bool, "", "this step flew as one rigid body (else DEM)"),
+        col("flow_solutions", DType::U32, "", "stationary flow solutions so far"),
+        col("flow_rescalings", DType::U32, "", "rescalings of the last solution for density and speed so far"),
+        col("view_factor_solutions", DType::U32, "", "view-factor computations so far"),
+        col("wall_flow_s", DType::F64, "s", "wall time in the flow solver so far"),
+        col("wall_view_factors_s", DType::F64, "s", "wall time in the view factors so far"),
+        col("wall_dem_s", DType::F64, "s", "wall time in the DEM so far (probes included)"),
+        col("wall_rigid_s", DType::F64, "s", "wall time in the rigid body so far"),
+        col("wall_heat_s", DType::F64, "s", "wall time in the heat balance so far"),
+        col("wall_total_s", DType::F64, "s", "wall time of the stage so far"),
+    ],
+};
+
+/// `snapshots/snapshot_NNNNNN.parquet`: the grain state of the coupled stage
+/// at `entry.snapshot_interval_s`, in the following frame.
+pub const SNAPSHOT: TableSchema = TableSchema {
+    file: "snapshots/snapshot.parquet",
+    frame: "following frame (docs/model.md): axes of the moving frame (flow along +x), origin on the followed fragment",
+    columns: &[
+        col("grain_id", DType::U32, "", "grain index of aggregate.parquet"),
+        col("time_s", DType::F64, "s", "time since the start of the trajectory"),
+        col("height_m", DType::F64, "m", "height of the frame's origin"),
+        col("x_m", DType::F64, "m", "centre x"),
+        col("y_m", DType::F64, "m", "centre y"),
+        col("z_m", DType::F64, "m", "centre z"),
+        col("vx_m_s", DType::F64, "m/s", "velocity x relative to the frame"),
+        col("vy_m_s", DType::F64, "m/s", "velocity y relative to the frame"),
+        col("vz_m_s", DType::F64, "m/s", "velocity z relative to the frame"),
+        col("wx_rad_s", DType::F64, "rad/s", "angular velocity x"),
+        col("wy_rad_s", DType::F64, "rad/s", "angular velocity y"),
+        col("wz_rad_s", DType::F64, "rad/s", "angular velocity z"),
+        col("temperature_K", DType::F64, "K", "grain temperature"),
+        col("mass_kg", DType::F64, "kg", "grain mass"),
+        col("radius_m", DType::F64, "m", "grain radius"),
+        col("fragment_id", DType::U32, "", "fragment (0 = the largest, by size)"),
+    ],
+};
+
 /// `tracks.parquet`: every separated grain at the common output times.
 pub const TRACKS: TableSchema = TableSchema {
     file: "tracks.parquet",
@@ -217,6 +283,8 @@ pub const VIEW_FACTOR_GRAINS: TableSchema = TableSchema {
 pub const ALL: &[&TableSchema] = &[
     &AGGREGATE,
     &SEPARATED,
+    &ENTRY_HISTORY,
+    &SNAPSHOT,
     &TRACKS,
     &LIGHTCURVE,
     &DECELERATION,

@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 /// Sparse view factors, row i holding the F_{i→j} > 0 sorted by j.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ViewFactors {
     pub rays_per_grain: u64,
     pub row_start: Vec<usize>,

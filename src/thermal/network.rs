@@ -80,6 +80,10 @@ pub struct StepBudget {
     pub ablation_J: f64,
     pub mass_lost_kg: f64,
     pub sweeps: u32,
+    /// Largest |residual| of a grain's implicit heat balance at the final
+    /// temperatures, relative to the largest term of that balance: how well
+    /// each grain's budget closes (the Jacobi sweeps' tolerance).
+    pub max_relative_residual: f64,
 }
 
 /// Backward-Euler heat-balance step of length `dt` (s); `tolerance` is the
@@ -199,6 +203,16 @@ pub fn step(
     let mut b = StepBudget { sweeps, ..Default::default() };
     for i in 0..n {
         let q_rad = se * (rec[i] + area[i] * escape[i] * t4_env - area[i] * emitting[i] * t[i].powi(4));
+        if grains.mass_kg[i] > 0.0 {
+            let q_cond: f64 = nbr[i].iter().map(|&(j, h)| h * (t[j] - t[i])).sum();
+            let q_abl = mat.heat_of_ablation_J_kg * area[i] * mat.vapour.flux(t[i]);
+            let storage = heat_cap[i] * (t[i] - t_old[i]) / dt;
+            let res = storage - (c.convective_W[i] + q_cond + q_rad - q_abl);
+            let scale = storage.abs().max(c.convective_W[i].abs()).max(q_rad.abs()).max(q_abl.abs()).max(se * area[i] * t[i].powi(4));
+            if scale > 0.0 {
+                b.max_relative_residual = b.max_relative_residual.max(res.abs() / scale);
+            }
+        }
         let dm = dt * area[i] * mat.vapour.flux(t[i]);
         let dm = dm.min(grains.mass_kg[i]);
         b.convective_J += dt * c.convective_W[i];

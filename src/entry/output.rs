@@ -1,0 +1,377 @@
+//! The coupled stage's files: checkpoint (`entry_checkpoint.bin`),
+//! `entry_history.parquet`, `snapshots/*.parquet`, `separated.parquet` and the
+//! plots (rotation, porosity and bonds against height, temperature cut, grain
+//! number density).
+
+use super::coupled::{self, HistoryRow, Setup, State, CHECKPOINT_FILE};
+use super::write_separated;
+use crate::aggregate::Grains;
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::io::schema::{ENTRY_HISTORY, SEPARATED, SNAPSHOT};
+use crate::io::{write_atomic, write_table, ArtifactMeta, ColumnData};
+use crate::plot::charts::{line_chart, Series, PALETTE};
+use crate::plot::raster::{colormap, Raster};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What the coupled stage reports (JSON on stdout).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CoupledSummary {
+    pub ending: String,
+    pub grains_handed_over: usize,
+    pub last_release_time_s: f64,
+    pub final_height_m: f64,
+    pub simulated_time_s: f64,
+    pub dem_time_s: f64,
+    pub transient_steps: usize,
+    pub rigid_steps: usize,
+    pub flow_solutions: u64,
+    pub flow_rescalings: u64,
+    pub view_factor_solutions: u64,
+    pub rigid_probes: u64,
+    /// Creep speed the last rigid-body probe measured (m/s).
+    pub last_probe_creep_speed_m_s: f64,
+    pub last_probe_yielding_fraction: f64,
+    pub bonds_broken: u64,
+    pub snapshots: u32,
+    pub initial_mass_kg: f64,
+    pub mass_handed_over_kg: f64,
+    pub mass_ablated_kg: f64,
+    /// (initial − handed over − ablated) / initial.
+    pub mass_balance_error: f64,
+    /// Heat budget of the aggregate: (content now − initial − net heat in) / (total heat in).
+    pub heat_balance_error: f64,
+    pub max_grain_heat_residual: f64,
+    pub wall_time_s: f64,
+    pub wall_flow_s: f64,
+    pub wall_view_factors_s: f64,
+    pub wall_dem_s: f64,
+    pub wall_rigid_s: f64,
+    pub wall_heat_s: f64,
+    pub resumed: bool,
+    pub history_file: String,
+}
+
+pub fn checkpoint_path(run_dir: &Path) -> PathBuf {
+    run_dir.join(CHECKPOINT_FILE)
+}
+
+pub fn write_checkpoint(path: &Path, s: &State) -> Result<()> {
+    write_atomic(path, |f| {
+        bincode::serialize_into(std::io::BufWriter::new(f), s).map_err(|e| Error::io(path, format!("checkpoint: {e}")))
+    })
+}
+
+pub fn read_checkpoint(path: &Path) -> Result<State> {
+    let f = std::fs::File::open(path).map_err(|e| Error::input(path, format!("cannot open the checkpoint to resume from: {e}")))?;
+    bincode::deserialize_from(std::io::BufReader::new(f)).map_err(|e| Error::input(path, format!("not a readable checkpoint: {e}")))
+}
+
+/// Runs the coupled stage in `run_dir` and writes its files.
+pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMeta, opts: super::RunOptions) -> Result<CoupledSummary> {
+    let ckpt = checkpoint_path(run_dir);
+    let mut state = if opts.resume {
+        let s = read_checkpoint(&ckpt)?;
+        coupled::check_resumable(&s, cfg, &ckpt)?;
+        s
+    } else {
+        State::start(cfg, agg)
+    };
+    let r_mean = agg.radius.iter().sum::<f64>() / agg.radius.len().max(1) as f64;
+    let setup = Setup::new(cfg, r_mean)?;
+    let snap_dir = run_dir.join("snapshots");
+    std::fs::create_dir_all(&snap_dir).map_err(|e| Error::io(&snap_dir, e))?;
+    let h0 = cfg.trajectory.initial_height_m;
+    let span = (h0 - cfg.entry.min_height_m).max(1.0);
+    let pb = if opts.progress { indicatif::ProgressBar::new(span as u64) } else { indicatif::ProgressBar::hidden() };
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {msg}  {elapsed_precise} (eta {eta})").expect("template"),
+    );
+    let mut last_ckpt = Instant::now();
+    let interval = cfg.entry.checkpoint_interval_s;
+    let mut final_snapshot: Option<(Vec<[f64; 3]>, Vec<f64>, Vec<f64>, Vec<u32>)> = None;
+    {
+        let hist = run_dir.join(ENTRY_HISTORY.file);
+        let mut on_boundary = |s: &State| -> Result<()> {
+            if s.ending.is_none() && last_ckpt.elapsed().as_secs_f64() >= interval {
+                write_checkpoint(&ckpt, s)?;
+                // the history so far, readable while a long run goes on
+                write_history(&hist, &s.history, meta)?;
+                last_ckpt = Instant::now();
+            }
+            Ok(())
+        };
+        let mut on_step = |p: &coupled::Progress| {
+            pb.set_position(((h0 - p.height_m).clamp(0.0, span)) as u64);
+            pb.set_message(format!(
+                "{:.2} km  {} grains  {} bonds  {}  {} flow solutions",
+                p.height_m / 1e3,
+                p.grains,
+                p.bonds,
+                if p.rigid { "rigid" } else { "DEM" },
+                p.state.counts.flow_solutions
+            ));
+        };
+        let mut on_snapshot = |s: &State, labels: &[u32]| -> Result<()> {
+            write_snapshot(&snap_dir.join(format!("snapshot_{:06}.parquet", s.snapshots)), s, labels, meta)?;
+            final_snapshot = Some((s.position.clone(), s.radius.clone(), s.temperature.clone(), labels.to_vec()));
+            Ok(())
+        };
+        coupled::run(&setup, &mut state, &mut on_boundary, &mut on_step, &mut on_snapshot)?;
+    }
+    pb.finish_and_clear();
+    // outputs
+    let mut m = meta.clone();
+    m.extra.insert("ending".into(), state.ending.map(|e| e.name()).unwrap_or("none").into());
+    write_separated(&run_dir.join(SEPARATED.file), &state.separated, &m)?;
+    write_history(&run_dir.join(ENTRY_HISTORY.file), &state.history, &m)?;
+    plots(run_dir, cfg, &state, final_snapshot.as_ref())?;
+    let _ = std::fs::remove_file(&ckpt);
+    Ok(summary(&state, opts.resume, run_dir))
+}
+
+fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
+    let b = &s.budget;
+    let heat_in = b.convective_J + b.radiative_J + b.ablation_J;
+    // everything left the domain at the end: the heat content left with the grains
+    let heat_err = (b.heat_carried_away_J - b.initial_heat_content_J - heat_in)
+        / (b.convective_J.abs() + b.radiative_J.abs() + b.ablation_J.abs()).max(1e-300);
+    let last = s.history.last();
+    CoupledSummary {
+        ending: s.ending.map(|e| e.name()).unwrap_or("none").into(),
+        grains_handed_over: s.separated.len(),
+        last_release_time_s: s.separated.release_time_s.iter().cloned().fold(0.0, f64::max),
+        final_height_m: last.map(|r| r.height_m).unwrap_or(f64::NAN),
+        simulated_time_s: s.time_s,
+        dem_time_s: s.dem_time_s,
+        transient_steps: s.history.len(),
+        rigid_steps: s.history.iter().filter(|r| r.rigid).count(),
+        flow_solutions: s.counts.flow_solutions,
+        flow_rescalings: s.counts.rescalings,
+        view_factor_solutions: s.counts.view_factor_solutions,
+        rigid_probes: s.counts.probes,
+        last_probe_creep_speed_m_s: s.creep_speed_m_s,
+        last_probe_yielding_fraction: s.probe_yielding_fraction,
+        bonds_broken: s.counts.bonds_broken,
+        snapshots: s.snapshots,
+        initial_mass_kg: b.initial_mass_kg,
+        mass_handed_over_kg: b.mass_handed_over_kg,
+        mass_ablated_kg: b.mass_ablated_kg,
+        mass_balance_error: (b.initial_mass_kg - b.mass_handed_over_kg - b.mass_ablated_kg) / b.initial_mass_kg,
+        heat_balance_error: heat_err,
+        max_grain_heat_residual: b.max_heat_residual,
+        wall_time_s: s.wall.total_s,
+        wall_flow_s: s.wall.flow_s,
+        wall_view_factors_s: s.wall.view_factors_s,
+        wall_dem_s: s.wall.dem_s,
+        wall_rigid_s: s.wall.rigid_s,
+        wall_heat_s: s.wall.heat_s,
+        resumed,
+        history_file: run_dir.join(ENTRY_HISTORY.file).display().to_string(),
+    }
+}
+
+pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> Result<()> {
+    let f = |g: &dyn Fn(&HistoryRow) -> f64| ColumnData::F64(rows.iter().map(g).collect());
+    let u = |g: &dyn Fn(&HistoryRow) -> u32| ColumnData::U32(rows.iter().map(g).collect());
+    write_table(
+        path,
+        &ENTRY_HISTORY,
+        vec![
+            f(&|r| r.time_s),
+            f(&|r| r.height_m),
+            f(&|r| r.speed_m_s),
+            f(&|r| r.density_kg_m3),
+            f(&|r| r.centre_m[0]),
+            f(&|r| r.centre_m[1]),
+            f(&|r| r.centre_m[2]),
+            f(&|r| r.deceleration_m_s2),
+            f(&|r| r.porosity),
+            u(&|r| r.bonds),
+            u(&|r| r.bonds_formed),
+            u(&|r| r.bonds_broken),
+            u(&|r| r.supercritical_collisions),
+            u(&|r| r.yielding_contacts),
+            u(&|r| r.largest_fragment_grains),
+            u(&|r| r.fragments),
+            u(&|r| r.grains_in_domain),
+            f(&|r| r.rotation_frequency_Hz),
+            f(&|r| r.temperature_min_K),
+            f(&|r| r.temperature_mean_K),
+            f(&|r| r.temperature_max_K),
+            f(&|r| r.mass_lost_kg),
+            ColumnData::Bool(rows.iter().map(|r| r.rigid).collect()),
+            u(&|r| r.flow_solutions),
+            u(&|r| r.flow_rescalings),
+            u(&|r| r.view_factor_solutions),
+            f(&|r| r.wall.flow_s),
+            f(&|r| r.wall.view_factors_s),
+            f(&|r| r.wall.dem_s),
+            f(&|r| r.wall.rigid_s),
+            f(&|r| r.wall.heat_s),
+            f(&|r| r.wall.total_s),
+        ],
+        meta,
+    )
+}
+
+fn write_snapshot(path: &Path, s: &State, labels: &[u32], meta: &ArtifactMeta) -> Result<()> {
+    let n = s.len();
+    let c = |v: &[[f64; 3]], k: usize| ColumnData::F64(v.iter().map(|p| p[k]).collect());
+    let h = s.history.last().map(|r| r.height_m).unwrap_or(f64::NAN);
+    write_table(
+        path,
+        &SNAPSHOT,
+        vec![
+            ColumnData::U32(s.id.clone()),
+            ColumnData::F64(vec![s.time_s; n]),
+            ColumnData::F64(vec![h; n]),
+            c(&s.position, 0),
+            c(&s.position, 1),
+            c(&s.position, 2),
+            c(&s.velocity, 0),
+            c(&s.velocity, 1),
+            c(&s.velocity, 2),
+            c(&s.angular_velocity, 0),
+            c(&s.angular_velocity, 1),
+            c(&s.angular_velocity, 2),
+            ColumnData::F64(s.temperature.clone()),
+            ColumnData::F64(s.mass.clone()),
+            ColumnData::F64(s.radius.clone()),
+            ColumnData::U32(labels.to_vec()),
+        ],
+        meta,
+    )
+}
+
+type Snapshot = (Vec<[f64; 3]>, Vec<f64>, Vec<f64>, Vec<u32>);
+
+fn plots(run_dir: &Path, cfg: &Config, s: &State, last: Option<&Snapshot>) -> Result<()> {
+    let size = (cfg.products.plot_width_px, cfg.products.plot_height_px);
+    let km = |r: &HistoryRow| r.height_m / 1e3;
+    let series = |name: &str, g: &dyn Fn(&HistoryRow) -> f64, k: usize| Series {
+        name: name.into(),
+        points: s.history.iter().map(|r| (km(r), g(r))).collect(),
+        color: PALETTE[k],
+        dots: false,
+    };
+    line_chart(
+        &run_dir.join("rotation_vs_height.png"),
+        size,
+        "Rotation of the largest fragment (Fig. 4)",
+        "height (km)",
+        "rotation frequency (Hz)",
+        &[series("", &|r| r.rotation_frequency_Hz, 0)],
+        true,
+    )?;
+    line_chart(
+        &run_dir.join("porosity_vs_height.png"),
+        size,
+        "Porosity of the largest fragment",
+        "height (km)",
+        "porosity",
+        &[series("", &|r| r.porosity, 0)],
+        true,
+    )?;
+    line_chart(
+        &run_dir.join("bonds_vs_height.png"),
+        size,
+        "Grain contacts",
+        "height (km)",
+        "count",
+        &[
+            series("bonds", &|r| r.bonds as f64, 0),
+            series("broken (cumulative)", &|r| r.bonds_broken as f64, 1),
+            series("formed (cumulative)", &|r| r.bonds_formed as f64, 2),
+        ],
+        true,
+    )?;
+    line_chart(
+        &run_dir.join("temperature_vs_height.png"),
+        size,
+        "Grain temperatures",
+        "height (km)",
+        "temperature (K)",
+        &[
+            series("max", &|r| r.temperature_max_K, 1),
+            series("mean", &|r| r.temperature_mean_K, 0),
+            series("min", &|r| r.temperature_min_K, 2),
+        ],
+        true,
+    )?;
+    if let Some((pos, rad, temp, _)) = last {
+        temperature_cut(&run_dir.join("temperature_cut.png"), pos, rad, temp, 800)?;
+        number_density(&run_dir.join("grain_density.png"), pos, 400)?;
+    }
+    Ok(())
+}
+
+/// A cut through the middle of the meteoroid (grains with |y − ȳ| < 2 mean
+/// radii), flow from left to right, coloured by temperature (Fig. 3c); the
+/// colour bar runs from the coldest to the hottest grain of the cut.
+pub fn temperature_cut(path: &Path, centres: &[[f64; 3]], radii: &[f64], temp: &[f64], size: u32) -> Result<()> {
+    let n = centres.len();
+    if n == 0 {
+        return Raster::new(size, size, [255, 255, 255]).write_png(path);
+    }
+    let mean = |k: usize| centres.iter().map(|c| c[k]).sum::<f64>() / n as f64;
+    let (cx, cy, cz) = (mean(0), mean(1), mean(2));
+    let r_mean = radii.iter().sum::<f64>() / n as f64;
+    let cut: Vec<usize> = (0..n).filter(|&i| (centres[i][1] - cy).abs() < 2.0 * r_mean).collect();
+    let extent = cut.iter().map(|&i| (centres[i][0] - cx).abs().max((centres[i][2] - cz).abs()) + radii[i]).fold(1e-12, f64::max);
+    let (t0, t1) = cut.iter().fold((f64::INFINITY, 0.0f64), |a, &i| (a.0.min(temp[i]), a.1.max(temp[i])));
+    let bar = 40;
+    let mut img = Raster::new(size, size + bar, [255, 255, 255]);
+    let scale = 0.45 * size as f64 / extent;
+    for &i in &cut {
+        let p = centres[i];
+        let x = 0.5 * size as f64 + (p[0] - cx) * scale;
+        let y = 0.5 * size as f64 - (p[2] - cz) * scale;
+        let t = if t1 > t0 { (temp[i] - t0) / (t1 - t0) } else { 0.5 };
+        img.sphere(x, y, (radii[i] * scale).max(0.7), colormap(t));
+    }
+    for x in 0..size {
+        let c = colormap(x as f64 / (size - 1) as f64);
+        for y in size + 10..size + bar - 8 {
+            img.put(x as i64, y as i64, c);
+        }
+    }
+    img.write_png(path)
+}
+
+/// Number density of the grains in the x–z plane (Fig. 6), log colour scale,
+/// over the grains' bounding square.
+pub fn number_density(path: &Path, centres: &[[f64; 3]], bins: u32) -> Result<()> {
+    let mut img = Raster::new(bins, bins, [255, 255, 255]);
+    if centres.is_empty() {
+        return img.write_png(path);
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in centres {
+        for (k, c) in [p[0], p[2]].into_iter().enumerate() {
+            lo[k] = lo[k].min(c);
+            hi[k] = hi[k].max(c);
+        }
+    }
+    let side = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9) * 1.05;
+    let (mx, mz) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
+    let mut count = vec![0u32; (bins * bins) as usize];
+    for p in centres {
+        let ix = (((p[0] - mx) / side + 0.5) * bins as f64) as i64;
+        let iz = (((p[2] - mz) / side + 0.5) * bins as f64) as i64;
+        if ix >= 0 && iz >= 0 && (ix as u32) < bins && (iz as u32) < bins {
+            count[(iz as u32 * bins + ix as u32) as usize] += 1;
+        }
+    }
+    let max = count.iter().cloned().max().unwrap_or(1).max(1) as f64;
+    for iz in 0..bins {
+        for ix in 0..bins {
+            let c = count[(iz * bins + ix) as usize];
+            if c > 0 {
+                img.put(ix as i64, (bins - 1 - iz) as i64, colormap((c as f64).ln_1p() / max.ln_1p()));
+            }
+        }
+    }
+    img.write_png(path)
+}

@@ -1,0 +1,307 @@
+//! The coupled entry stage (Sect. 3.3) on small aggregates: bookkeeping of
+//! mass and energy, the rigid-body/DEM switch, the domain and the hand-over,
+//! the splitting of the heat balance, and checkpoint/resume through the CLI.
+
+use dustball::config::{Config, Mechanics};
+use dustball::entry::coupled::{self, creep_speed, deformation, fragments, centre_distances, Ending, Setup, State};
+use std::path::{Path, PathBuf};
+
+fn small_config(mass_kg: f64, height_m: f64) -> Config {
+    let mut cfg = Config::default();
+    cfg.aggregate.mass_kg = mass_kg;
+    cfg.aggregate.porosity_tolerance = 0.05;
+    cfg.trajectory.initial_height_m = height_m;
+    cfg.flow.molecules = 20_000;
+    cfg.flow.batches = 8;
+    cfg.radiation.rays_per_grain = 400;
+    cfg.entry.min_height_m = height_m - 2e3;
+    cfg.entry.snapshot_interval_s = 1e9;
+    cfg
+}
+
+fn aggregate(cfg: &Config) -> (Vec<u32>, Vec<[f64; 3]>, Vec<f64>, Vec<f64>) {
+    let a = dustball::aggregate::build::build(cfg, &|_, _| {}).unwrap();
+    ((0..a.len() as u32).collect(), a.position, a.radius, a.mass)
+}
+
+fn run(cfg: &Config) -> State {
+    let (id, x, r, m) = aggregate(cfg);
+    let setup = Setup::new(cfg, r.iter().sum::<f64>() / r.len() as f64).unwrap();
+    let mut s = State::from_grains(cfg, &id, &x, &r, &m);
+    coupled::run(&setup, &mut s, &mut |_| Ok(()), &mut |_| {}, &mut |_, _| Ok(())).unwrap();
+    s
+}
+
+#[test]
+fn fragments_are_the_connected_components_largest_first() {
+    // 0-1-2 chain, 3-4 pair, 5 alone
+    let c = vec![(0, 1, 1e-9, 1e-5), (1, 2, 1e-9, 1e-5), (3, 4, 1e-9, 1e-5)];
+    let (labels, sizes) = fragments(6, &c);
+    assert_eq!(sizes, vec![3, 2, 1]);
+    assert_eq!(labels, vec![0, 0, 0, 1, 1, 2]);
+    let (labels, sizes) = fragments(3, &[(2, 0, 1e-9, 1e-5)]);
+    assert_eq!(sizes, vec![2, 1]);
+    assert_eq!(labels, vec![0, 1, 0]);
+}
+
+#[test]
+fn rigid_motion_has_no_creep_and_no_deformation() {
+    let cfg = small_config(5e-8, 125e3);
+    let (_, x, r, m) = aggregate(&cfg);
+    let mut g = dustball::dem::system::Grains::new(x.clone(), r.clone(), cfg.material.grain_density_kg_m3);
+    let w = [3.0, -1.0, 2.0];
+    let v0 = [0.1, 0.2, -0.3];
+    for i in 0..g.len() {
+        let p = g.position[i];
+        let wr = [w[1] * p[2] - w[2] * p[1], w[2] * p[0] - w[0] * p[2], w[0] * p[1] - w[1] * p[0]];
+        g.velocity[i] = [v0[0] + wr[0], v0[1] + wr[1], v0[2] + wr[2]];
+        g.angular_velocity[i] = w;
+    }
+    assert!(creep_speed(&g) < 1e-12, "{}", creep_speed(&g));
+    g.velocity[0][0] += 1.0;
+    let expect = 1.0 / (g.len() as f64).sqrt();
+    assert!(creep_speed(&g) > 0.5 * expect);
+    // deformation: zero for a rotation plus translation, not for a stretch
+    let d0 = centre_distances(&x, &m);
+    let (s, c) = 0.3f64.sin_cos();
+    let moved: Vec<[f64; 3]> = x.iter().map(|p| [c * p[0] - s * p[1] + 1.0, s * p[0] + c * p[1], p[2] - 2.0]).collect();
+    assert!(deformation(&moved, &m, &d0) < 1e-15);
+    let stretched: Vec<[f64; 3]> = x.iter().map(|p| [1.01 * p[0], p[1], p[2]]).collect();
+    assert!(deformation(&stretched, &m, &d0) > 1e-7);
+}
+
+/// A hot aggregate (ablating from the start) in rigid flight: the mass that
+/// entered equals the mass handed over plus the mass ablated, to round-off;
+/// the heat budget closes to the sweeps' tolerance; the intact aggregate
+/// stays in the domain until the end.
+#[test]
+fn mass_and_energy_close_over_a_run_and_the_aggregate_stays_in_the_domain() {
+    let mut cfg = small_config(5e-8, 125e3);
+    cfg.thermal.initial_temperature_K = Some(1700.0);
+    cfg.coupling.mechanics = Mechanics::Rigid;
+    cfg.entry.min_height_m = 124.0e3;
+    let s = run(&cfg);
+    assert_eq!(s.ending, Some(Ending::MinimumHeight));
+    let b = s.budget;
+    assert!(b.mass_ablated_kg > 1e-4 * b.initial_mass_kg, "ablated {}", b.mass_ablated_kg);
+    let mass_err = (b.initial_mass_kg - b.mass_handed_over_kg - b.mass_ablated_kg) / b.initial_mass_kg;
+    assert!(mass_err.abs() < 1e-12, "{mass_err}");
+    let heat_in = b.convective_J + b.radiative_J + b.ablation_J;
+    let scale = b.convective_J.abs() + b.radiative_J.abs() + b.ablation_J.abs();
+    let heat_err = (b.heat_carried_away_J - b.initial_heat_content_J - heat_in) / scale;
+    assert!(heat_err.abs() < 1e-6, "heat balance {heat_err:e}");
+    assert!(b.max_heat_residual < 1e-5, "per-grain residual {:e}", b.max_heat_residual);
+    // every grain was handed over at the end, none before
+    let t_end = s.time_s;
+    assert!(s.separated.release_time_s.iter().all(|&t| t == t_end));
+    assert!(s.history.iter().all(|r| r.grains_in_domain as usize == s.separated.len()));
+    // the frame followed the decelerating aggregate: the history's speed fell
+    let (v0, v1) = (s.history[0].speed_m_s, s.history.last().unwrap().speed_m_s);
+    assert!(v1 < v0);
+    // and the handed-over grains move with it (Earth-fixed speed within 1 mm/s of the frame's)
+    for v in &s.separated.velocity_m_s {
+        let sp = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!((sp - v1).abs() < 1.0, "{sp} vs {v1}");
+    }
+}
+
+/// At 200 km the loads are far below the contacts' caps: the probe lets the
+/// aggregate fly as a rigid body. At 95 km they are far above: the DEM runs.
+#[test]
+fn the_probe_chooses_the_rigid_body_at_low_loads_and_the_dem_at_high_loads() {
+    let mut cfg = small_config(5e-8, 200e3);
+    cfg.entry.min_height_m = 199.9e3;
+    let s = run(&cfg);
+    assert!(s.history.iter().all(|r| r.rigid), "rigid at 200 km");
+    assert!(s.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s);
+    let mut cfg = small_config(5e-8, 95e3);
+    cfg.entry.max_dem_time_s = Some(2e-5);
+    let s = run(&cfg);
+    assert_eq!(s.ending, Some(Ending::DemBudget));
+    assert!(!s.history[0].rigid, "DEM at 95 km (creep {} m/s, yielding {})", s.creep_speed_m_s, s.probe_yielding_fraction);
+}
+
+/// A loose grain behind the aggregate, with more drag per mass, drifts
+/// downstream out of the domain: it is handed over then, in the Earth-fixed
+/// frame, and the count of grains in the domain never grows again.
+#[test]
+fn a_grain_leaving_the_domain_is_handed_over_once() {
+    let mut cfg = small_config(5e-8, 110e3);
+    cfg.coupling.mechanics = Mechanics::Dem;
+    cfg.coupling.dem_steps_per_transient_step = 2000;
+    cfg.flow.domain_size_m = 0.004;
+    cfg.entry.max_dem_time_s = Some(4e-4);
+    let (mut id, mut x, mut r, mut m) = aggregate(&cfg);
+    // a small grain beside the aggregate, 50 µm inside the domain's rear face
+    let front = x.iter().zip(&r).map(|(p, r)| -(p[0] - r)).fold(0.0, f64::max);
+    let rear_face = cfg.flow.domain_size_m - cfg.flow.front_distance_m - front;
+    let r_small = 10e-6;
+    id.push(id.len() as u32);
+    x.push([rear_face - 50e-6, 1.5e-3, 0.0]);
+    r.push(r_small);
+    m.push(cfg.material.grain_density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r_small.powi(3));
+    let setup = Setup::new(&cfg, 30e-6).unwrap();
+    let mut s = State::from_grains(&cfg, &id, &x, &r, &m);
+    coupled::run(&setup, &mut s, &mut |_| Ok(()), &mut |_| {}, &mut |_, _| Ok(())).unwrap();
+    let k = s.separated.grain_id.iter().position(|&g| g == *id.last().unwrap()).expect("handed over");
+    let t_loose = s.separated.release_time_s[k];
+    assert!(t_loose < s.time_s, "left before the end: {t_loose} < {}", s.time_s);
+    let counts: Vec<u32> = s.history.iter().map(|h| h.grains_in_domain).collect();
+    assert!(counts.windows(2).all(|w| w[1] <= w[0]));
+    assert_eq!(counts[0] as usize, id.len());
+    assert_eq!(*counts.last().unwrap() as usize, id.len() - 1);
+    // Earth-fixed: the grain's speed is the meteoroid's, within its drift
+    let v = s.separated.velocity_m_s[k];
+    let sp = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    assert!((sp - cfg.trajectory.initial_speed_m_s).abs() < 50.0, "{sp}");
+}
+
+/// The heat balance runs on its own step: halving the transient (heat) step
+/// changes the grain temperatures after 0.2 s of flight by far less than the
+/// heating itself.
+#[test]
+fn the_heat_step_splitting_does_not_change_the_result() {
+    let temps = |dt: f64| {
+        let mut cfg = small_config(5e-8, 118e3);
+        cfg.coupling.mechanics = Mechanics::Rigid;
+        cfg.coupling.transient_step_s = dt;
+        cfg.entry.min_height_m = 115.5e3;
+        cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for both steps
+        cfg.coupling.density_change = 10.0;
+        cfg.coupling.temperature_change = 10.0;
+        let s = run(&cfg);
+        let mut t: Vec<(u32, f64)> = s.separated.grain_id.iter().cloned().zip(s.separated.temperature_K.iter().cloned()).collect();
+        t.sort_by_key(|p| p.0);
+        (t, s.time_s)
+    };
+    let (a, ta) = temps(2e-3);
+    let (b, tb) = temps(1e-3);
+    let (c, _) = temps(0.5e-3);
+    assert!((ta - tb).abs() < 2.1e-3);
+    let t0 = 278.4;
+    let rise: f64 = b.iter().map(|p| p.1 - t0).sum::<f64>() / b.len() as f64;
+    assert!(rise > 50.0, "heated by {rise} K");
+    let diff = |x: &[(u32, f64)], y: &[(u32, f64)]| x.iter().zip(y).map(|(p, q)| (p.1 - q.1).abs()).fold(0.0, f64::max);
+    let (dab, dbc) = (diff(&a, &b), diff(&b, &c));
+    // the difference is the trajectory's last step (different end times) plus O(dt)
+    assert!(dab < 0.02 * rise, "2 ms vs 1 ms: {dab} K of {rise} K");
+    assert!(dbc < 0.02 * rise, "1 ms vs 0.5 ms: {dbc} K");
+}
+
+fn bin(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release").join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dustball-entry-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stage(exe: &str, dir: &Path, extra: &[&str]) -> std::process::Command {
+    let mut c = std::process::Command::new(bin(exe));
+    c.arg("--config").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).arg("--run-dir").arg(dir);
+    for s in [
+        "aggregate.mass_kg=5e-8",
+        "aggregate.porosity_tolerance=0.05",
+        "trajectory.initial_height_m=130e3",
+        "flow.molecules=20000",
+        "flow.batches=8",
+        "radiation.rays_per_grain=400",
+        "entry.min_height_m=120e3",
+        "entry.snapshot_interval_s=2e-5",
+        "entry.checkpoint_interval_s=0",
+        "entry.max_dem_time_s=3e-4",
+        "coupling.mechanics=\"dem\"",
+        "coupling.displacement_std_threshold_m=0.3e-6",
+        "coupling.density_change=2e-5",
+    ] {
+        c.arg("--set").arg(s);
+    }
+    c.args(extra);
+    c
+}
+
+fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
+    // compare every column but the wall times
+    let file = std::fs::File::open(path).unwrap();
+    let reader = parquet::file::reader::SerializedFileReader::new(file).unwrap();
+    use parquet::file::reader::FileReader;
+    let schema = reader.metadata().file_metadata().schema_descr_ptr();
+    let mut out = vec![];
+    for (k, col) in schema.columns().iter().enumerate() {
+        let name = col.name().to_string();
+        if name.starts_with("wall_") {
+            continue;
+        }
+        let mut vals = vec![];
+        for row in reader.get_row_iter(None).unwrap() {
+            let row = row.unwrap();
+            let v = match row.get_column_iter().nth(k).unwrap().1 {
+                parquet::record::Field::Double(x) => *x,
+                parquet::record::Field::UInt(x) => *x as f64,
+                parquet::record::Field::Int(x) => *x as f64,
+                parquet::record::Field::Long(x) => *x as f64,
+                parquet::record::Field::Bool(b) => *b as u8 as f64,
+                f => panic!("unexpected {f:?}"),
+            };
+            vals.push(v);
+        }
+        out.push((name, vals));
+    }
+    out
+}
+
+/// SIGKILL part way, `--resume`, and the outputs equal those of an
+/// uninterrupted run (wall times aside).
+#[test]
+fn a_killed_run_resumes_to_the_same_result() {
+    let whole = tmp("whole");
+    let killed = tmp("killed");
+    for d in [&whole, &killed] {
+        let st = stage("dustball-aggregate", d, &[]).output().unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    }
+    let st = stage("dustball-entry", &whole, &[]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let ckpt = killed.join("entry_checkpoint.bin");
+    let mut child = stage("dustball-entry", &killed, &[]).stdout(std::process::Stdio::null()).spawn().unwrap();
+    // wait for a few checkpoints, then kill
+    let t0 = std::time::Instant::now();
+    let mut seen = 0;
+    let mut last = None;
+    while seen < 3 && t0.elapsed().as_secs() < 120 {
+        if let Ok(md) = std::fs::metadata(&ckpt) {
+            let m = md.modified().ok();
+            if m != last {
+                seen += 1;
+                last = m;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let _ = child.kill(); // SIGKILL
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "the run ended before it was killed: make the scene longer");
+    assert!(ckpt.exists());
+    let st = stage("dustball-entry", &killed, &["--resume"]).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let out = String::from_utf8_lossy(&st.stdout);
+    assert!(out.contains("\"resumed\": true"), "{out}");
+    for f in ["separated.parquet", "entry_history.parquet"] {
+        let (a, b) = (table(&whole.join(f)), table(&killed.join(f)));
+        assert_eq!(a.len(), b.len());
+        for ((na, va), (nb, vb)) in a.iter().zip(&b) {
+            assert_eq!(na, nb);
+            assert_eq!(va.len(), vb.len(), "{f}: {na} rows");
+            for (x, y) in va.iter().zip(vb) {
+                assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{f}: {na}: {x} vs {y}");
+            }
+        }
+    }
+    // resuming without a checkpoint is a clear input error
+    let st = stage("dustball-entry", &killed, &["--resume"]).output().unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("entry_checkpoint.bin"));
+}
