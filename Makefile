@@ -16,7 +16,7 @@ STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustbal
 HEIGHT_M ?= 120e3
 FLOW_ARGS ?=
 
-.PHONY: all aggregate entry ablate fit flow test bench build clean FORCE
+.PHONY: all aggregate entry entry-resume ablate fit flow test bench build clean FORCE
 
 all: ablate
 
@@ -36,10 +36,14 @@ aggregate: $(RUN)/aggregate.parquet
 $(RUN)/aggregate.parquet: $(RUN)/.aggregate.cfg $(BIN)/dustball-aggregate
 	$(BIN)/dustball-aggregate $(CFG) $(SETS) --run-dir $(RUN)
 
-# stage 2
+# stage 2: the coupled entry (also entry_history.parquet, snapshots/, plots);
+# a long run checkpoints itself: `make entry-resume` continues it
 entry: $(RUN)/separated.parquet
 $(RUN)/separated.parquet: $(RUN)/.entry.cfg $(RUN)/aggregate.parquet $(BIN)/dustball-entry
 	$(BIN)/dustball-entry $(CFG) $(SETS) --run-dir $(RUN)
+
+entry-resume: $(RUN)/aggregate.parquet $(BIN)/dustball-entry
+	$(BIN)/dustball-entry $(CFG) $(SETS) --run-dir $(RUN) --resume
 
 # stage 3: tracks and the products (light curve, deceleration, scan, trail, wake)
 ablate: $(RUN)/lightcurve.parquet
@@ -63,7 +67,7 @@ test: build
 bench: build
 	$(BIN)/dustball-bench $(CFG) aggregate
 	$(BIN)/dustball-bench $(CFG) ablation-accuracy
-	$(MAKE) ablate SCENE=draconid96
+	$(MAKE) ablate SCENE=draconid96 SETS='--set entry.mode="instant-breakup"'
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 --run-dir runs/draconid96 ablation
 	$(BIN)/dustball-bench $(CFG) sticking
 	$(BIN)/dustball-bench $(CFG) collide-timestep
@@ -71,6 +75,8 @@ bench: build
 	$(BIN)/dustball-bench $(CFG) flow-validation
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 flow
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 view-factors --rays 1000,10000
+	$(MAKE) aggregate
+	$(BIN)/dustball-bench $(CFG) --run-dir $(RUN) coupling --factors 0.5,1,2
 
 clean:
 	rm -rf runs

@@ -160,3 +160,39 @@ fn stiff_ablation_near_full_mass_loss_stays_finite_and_bounded() {
     }
     assert!(g.mass_kg[0] < 0.5 * m0, "the grain should ablate: {} of {m0}", g.mass_kg[0]);
 }
+
+/// A single grain in a uniform hypersonic flow (130 km, the free-molecular
+/// heat of a sphere at its own wall temperature) heats up to the radiative
+/// equilibrium q(T) = σεA (T⁴ − T_env⁴), found here by bisection.
+#[test]
+fn an_isolated_grain_in_a_uniform_flow_reaches_radiative_equilibrium() {
+    use dustball::flow::analytic::sphere_loads;
+    use dustball::flow::FreeStream;
+    let mut mat = material();
+    mat.vapour = dustball::thermal::VapourLaw::new(0.0, 23.0, 2100.0, 3.5e6);
+    let cfg = Config::default();
+    let air = dustball::atmosphere::nrlmsise00(&cfg.atmosphere, 130e3).unwrap();
+    let fs = FreeStream::from_air(&air, 23730.0);
+    let r = 30e-6;
+    let te = mat.environment_temperature_K;
+    let area = 4.0 * PI * r * r;
+    let balance = |t: f64| sphere_loads(&fs, r, t).1 - STEFAN * mat.emissivity * area * (t.powi(4) - te.powi(4));
+    let (mut lo, mut hi) = (te, 5000.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if balance(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let t_eq = 0.5 * (lo + hi);
+    assert!(t_eq > 500.0, "the flow heats the grain: {t_eq} K");
+    let mut g = grains(1, r, te, mat.density_kg_m3);
+    for _ in 0..400 {
+        let q = [sphere_loads(&fs, r, g.temperature_K[0]).1];
+        let cpl = Couplings { convective_W: &q, contacts: &[], view_factors: None };
+        step(&mat, &mut g, &cpl, 0.05, 1e-13, 50).unwrap();
+    }
+    assert!((g.temperature_K[0] - t_eq).abs() < 1e-6 * t_eq, "{} vs {t_eq}", g.temperature_K[0]);
+}

@@ -1,0 +1,70 @@
+"""The coupled entry stage's artifacts (entry_history.parquet, snapshots/)
+load in pandas and polars with the schema's dtypes, and their physics is
+consistent: mass bookkeeping, heights falling, every grain handed over once."""
+import glob
+
+import numpy as np
+import pandas as pd
+import polars as pl
+
+F64, U32 = "float64", "uint32"
+HISTORY = {
+    "time_s": F64, "height_m": F64, "speed_m_s": F64, "density_kg_m3": F64, "x_m": F64, "y_m": F64, "z_m": F64,
+    "deceleration_m_s2": F64, "porosity": F64, "bonds": U32, "bonds_formed": U32, "bonds_broken": U32,
+    "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
+    "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
+    "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "flow_solutions": U32, "flow_rescalings": U32,
+    "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
+    "wall_rigid_s": F64, "wall_heat_s": F64, "wall_total_s": F64,
+}
+SNAPSHOT = {
+    "grain_id": U32, "time_s": F64, "height_m": F64, "x_m": F64, "y_m": F64, "z_m": F64, "vx_m_s": F64,
+    "vy_m_s": F64, "vz_m_s": F64, "wx_rad_s": F64, "wy_rad_s": F64, "wz_rad_s": F64, "temperature_K": F64,
+    "mass_kg": F64, "radius_m": F64, "fragment_id": U32,
+}
+
+
+def test_history_loads_and_is_physical(small_run):
+    df = pd.read_parquet(small_run / "entry_history.parquet")
+    assert {c: str(t) for c, t in df.dtypes.items()} == HISTORY
+    assert len(df) > 10
+    assert np.isfinite(df.select_dtypes("number").to_numpy(dtype=float)).all()
+    assert pl.read_parquet(small_run / "entry_history.parquet").height == len(df)
+    assert (np.diff(df["time_s"]) > 0).all()
+    assert (np.diff(df["height_m"]) < 0).all()
+    assert (np.diff(df["mass_lost_kg"]) >= 0).all()
+    assert (df["temperature_min_K"] <= df["temperature_mean_K"]).all()
+    assert (df["temperature_mean_K"] <= df["temperature_max_K"]).all()
+    assert (np.diff(df["grains_in_domain"].astype(int)) <= 0).all()
+    # the wall times are cumulative
+    for c in [c for c in df.columns if c.startswith("wall_")]:
+        assert (np.diff(df[c]) >= 0).all(), c
+
+
+def test_mass_is_conserved_across_the_hand_over(small_run):
+    agg = pd.read_parquet(small_run / "aggregate.parquet")
+    sep = pd.read_parquet(small_run / "separated.parquet")
+    hist = pd.read_parquet(small_run / "entry_history.parquet")
+    assert sorted(sep["grain_id"]) == sorted(agg["grain_id"])  # every grain once
+    lost = hist["mass_lost_kg"].iloc[-1]
+    assert abs(agg["mass_kg"].sum() - sep["mass_kg"].sum() - lost) <= 1e-12 * agg["mass_kg"].sum()
+    assert (sep["release_time_s"] <= hist["time_s"].iloc[-1] + 1e-12).all()
+
+
+def test_snapshots_load(small_run):
+    files = sorted(glob.glob(str(small_run / "snapshots" / "snapshot_*.parquet")))
+    assert len(files) >= 2
+    for f in files:
+        df = pd.read_parquet(f)
+        assert {c: str(t) for c, t in df.dtypes.items()} == SNAPSHOT
+        assert np.isfinite(df.select_dtypes("number").to_numpy(dtype=float)).all()
+        assert df["time_s"].nunique() == 1
+        assert (df["fragment_id"] == 0).any()
+    assert pl.read_parquet(files[-1]).height == len(pd.read_parquet(files[-1]))
+
+
+def test_entry_plots_exist(small_run):
+    for name in ["rotation_vs_height", "porosity_vs_height", "bonds_vs_height", "temperature_vs_height",
+                 "temperature_cut", "grain_density"]:
+        png = small_run / f"{name}.png"
+        assert png.exists() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
