@@ -125,7 +125,7 @@ enum What {
         repeat: usize,
     },
     /// The coupled stage's speed against error: the termination thresholds
-    /// (displacement, density, speed, temperature, view-factor deformation)
+    /// (displacement, density, speed, temperature, rotation angle, view-factor deformation)
     /// scaled by each factor, on the run directory's aggregate; the change of
     /// the DEM-onset and hand-over heights and of the light curve against the
     /// wall time, relative to the smallest factor.
@@ -710,6 +710,7 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
         k.speed_change *= f;
         k.temperature_change *= f;
         k.view_factor_deformation_m *= f;
+        k.rotation_angle_deg *= f;
         let setup = exit_on_error(Setup::new(&c, r_mean));
         let mut s = State::start(&c, &agg);
         let t = Instant::now();

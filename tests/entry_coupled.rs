@@ -169,6 +169,7 @@ fn the_heat_step_splitting_does_not_change_the_result() {
         cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for both steps
         cfg.coupling.density_change = 10.0;
         cfg.coupling.temperature_change = 10.0;
+        cfg.coupling.rotation_angle_deg = 1e9;
         let s = run(&cfg);
         let mut t: Vec<(u32, f64)> = s.separated.grain_id.iter().cloned().zip(s.separated.temperature_K.iter().cloned()).collect();
         t.sort_by_key(|p| p.0);

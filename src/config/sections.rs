@@ -220,6 +220,23 @@ pub struct Flow {
     pub max_reflections: u32,
     /// Rays per grain of the shadow quadrature of "shadowed-free-stream" (–). Default 64.
     pub shadow_rays_per_grain: u32,
+    /// "auto": DSMC below this Knudsen number λ∞/D (D the aggregate's largest extent), the
+    /// collisionless solver above it (–). Default 100.
+    pub auto_knudsen_threshold: f64,
+    /// DSMC: simulated molecules in the domain at the free-stream density (–). Default 1e6.
+    pub dsmc_molecules_in_domain: u64,
+    /// DSMC: cells (or sub-cells) per local mean free path, at least (–). Default 3.
+    pub dsmc_cells_per_mean_free_path: f64,
+    /// DSMC: cells per domain edge, at most (–). Default 32.
+    pub dsmc_max_cells_per_axis: u32,
+    /// DSMC: sub-cells per cell edge where the gas is dense, at most (–). Default 8.
+    pub dsmc_max_subcells_per_axis: u32,
+    /// DSMC: the step as a fraction of the mean collision time and of the cell crossing time (–). Default 0.25.
+    pub dsmc_time_step_fraction: f64,
+    /// DSMC: transient before sampling, in flow-through times L/U (–). Default 3.
+    pub dsmc_transient_flow_times: f64,
+    /// DSMC: sampling, in flow-through times (–). Default 20.
+    pub dsmc_sample_flow_times: f64,
 }
 
 /// Flow model of `flow.solver`.
@@ -228,12 +245,18 @@ pub struct Flow {
 pub enum FlowSolver {
     FreeMolecular,
     ShadowedFreeStream,
+    /// Bird's DSMC with VHS N2 and Larsen–Borgnakke rotation.
+    Dsmc,
+    /// DSMC below `flow.auto_knudsen_threshold`, free-molecular above.
+    Auto,
 }
 
 impl FlowSolver {
     pub fn name(&self) -> &'static str {
         match self {
             FlowSolver::FreeMolecular => "free-molecular",
+            FlowSolver::Dsmc => "dsmc",
+            FlowSolver::Auto => "auto",
             FlowSolver::ShadowedFreeStream => "shadowed-free-stream",
         }
     }
@@ -252,6 +275,14 @@ impl Default for Flow {
             batches: 32,
             max_reflections: 10_000,
             shadow_rays_per_grain: 64,
+            auto_knudsen_threshold: 100.0,
+            dsmc_molecules_in_domain: 1_000_000,
+            dsmc_cells_per_mean_free_path: 3.0,
+            dsmc_max_cells_per_axis: 32,
+            dsmc_max_subcells_per_axis: 8,
+            dsmc_time_step_fraction: 0.25,
+            dsmc_transient_flow_times: 3.0,
+            dsmc_sample_flow_times: 20.0,
         }
     }
 }
@@ -329,6 +360,9 @@ pub struct Coupling {
     /// Relative change of the free-stream temperature since the last solution that asks for a new one
     /// (rescaling is exact only at a fixed speed ratio) (–). Default 0.1.
     pub temperature_change: f64,
+    /// Angle the followed fragment may turn through before a new flow solution (degrees). Default 5
+    /// (docs/model.md: the displacement condition alone lets a small aggregate turn by 20°).
+    pub rotation_angle_deg: f64,
     /// "auto" (rigid body while a DEM probe finds no yielding and negligible creep, else DEM), "dem" or "rigid".
     pub mechanics: Mechanics,
     /// Transient step: heat step, rigid-body step and history row of the rigid phase (s). Default 1e-3.
@@ -357,6 +391,7 @@ impl Default for Coupling {
             density_change: 0.05,
             speed_change: 0.05,
             temperature_change: 0.1,
+            rotation_angle_deg: 5.0,
             mechanics: Mechanics::Auto,
             transient_step_s: 1e-3,
             dem_steps_per_transient_step: 1000,

@@ -183,6 +183,7 @@ impl Config {
         positive("coupling.density_change", c.density_change)?;
         positive("coupling.speed_change", c.speed_change)?;
         positive("coupling.temperature_change", c.temperature_change)?;
+        positive("coupling.rotation_angle_deg", c.rotation_angle_deg)?;
         positive("coupling.transient_step_s", c.transient_step_s)?;
         positive("coupling.rigid_creep_speed_m_s", c.rigid_creep_speed_m_s)?;
         positive("coupling.rigid_max_interval_s", c.rigid_max_interval_s)?;

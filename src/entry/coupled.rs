@@ -143,6 +143,8 @@ pub struct State {
     pub at_speed: f64,
     /// Free-stream temperature of the last solve (K).
     pub at_temperature: f64,
+    /// Angle the followed fragment has turned through since the last solve (rad).
+    pub rotation_since_solution_rad: f64,
     pub vf_distances: Vec<f64>,
     pub flow_force: Vec<V3>,
     pub flow_heat: Vec<f64>,
@@ -150,7 +152,12 @@ pub struct State {
     pub flow_fs: [f64; 4],
     /// ... and rescaled to (the free stream of the last renewal).
     pub load_fs: [f64; 4],
+    /// The view factors: large (a few GB for draconid96 at 1e5 rays), so a
+    /// checkpoint stores them in a file of their own, rewritten only when they change.
+    #[serde(skip)]
     pub vf: Option<ViewFactors>,
+    /// Changes whenever `vf` does (a new computation, or rows dropped at a hand-over).
+    pub vf_version: u64,
     pub rigid: bool,
     pub last_probe_s: f64,
     pub creep_speed_m_s: f64,
@@ -374,12 +381,14 @@ impl State {
             at_density: 0.0,
             at_speed: 0.0,
             at_temperature: 0.0,
+            rotation_since_solution_rad: 0.0,
             vf_distances: vec![],
             flow_force: vec![],
             flow_heat: vec![],
             flow_fs: [0.0; 4],
             load_fs: [0.0; 4],
             vf: None,
+            vf_version: 0,
             rigid: false,
             last_probe_s: f64::NEG_INFINITY,
             creep_speed_m_s: f64::NAN,
@@ -464,6 +473,7 @@ impl State {
                 buried.push(vf.buried[i]);
             }
             self.vf = Some(ViewFactors { rays_per_grain: vf.rays_per_grain, row_start, to, value, escape, buried, wall_time_s: vf.wall_time_s });
+            self.vf_version += 1;
         }
         fn pick<T: Copy>(v: &[T], keep: &[usize]) -> Vec<T> {
             if v.is_empty() {
@@ -667,6 +677,8 @@ pub fn run(
                     if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() }
                 }
             };
+            let omega = (rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]).sqrt();
+            state.rotation_since_solution_rad += omega * dt;
             let mtot: f64 = state.mass.iter().sum();
             let t_mean = state.mass.iter().zip(&state.temperature).map(|(m, t)| m * t).sum::<f64>() / mtot;
             let a_aero = [f_earth[0] / m_largest, f_earth[1] / m_largest, f_earth[2] / m_largest];
@@ -711,6 +723,8 @@ pub fn run(
             reason = renewal(&cfg.coupling, &at, &state.position, fs_now.density(), speed);
             state.at_positions = at.positions_m;
             temperature_renewal = (fs_now.temperature_K / state.at_temperature - 1.0).abs() > cfg.coupling.temperature_change;
+            // the rotation condition (docs/model.md): the followed fragment turned by more than the set angle
+            let turned = state.rotation_since_solution_rad > cfg.coupling.rotation_angle_deg.to_radians();
             let out_of_domain = state.position.iter().any(|p| {
                 p[0] < x_front || p[0] > x_front + cfg.flow.domain_size_m || p[1].abs() > half || p[2].abs() > half
             });
@@ -731,8 +745,8 @@ pub fn run(
             if let Mechanics_::Dem(d) = &mech {
                 dem_prev = Some(d.counters);
             }
-            if reason.is_some() || temperature_renewal || out_of_domain || ablated || low || budget || settle {
-                state.solve_pending = matches!(reason, Some(Renewal::Displacement { .. })) || temperature_renewal;
+            if reason.is_some() || temperature_renewal || turned || out_of_domain || ablated || low || budget || settle {
+                state.solve_pending = matches!(reason, Some(Renewal::Displacement { .. })) || temperature_renewal || turned;
                 state.in_transient = false;
                 break;
             }
@@ -830,6 +844,7 @@ fn boundary(
         state.flow_fs = fs_array(&fs);
         state.at_positions = state.position.clone();
         state.at_temperature = fs.temperature_K;
+        state.rotation_since_solution_rad = 0.0;
         state.counts.flow_solutions += 1;
         state.wall.flow_s += t.elapsed().as_secs_f64();
         // porosity of the largest fragment at each new geometry
@@ -849,6 +864,7 @@ fn boundary(
         state.vf = Some(crate::radiation::view_factors(&grid, cfg.radiation.rays_per_grain, cfg.radiation.seed));
         state.vf_distances = centre_distances(&state.position, &state.mass);
         state.counts.view_factor_solutions += 1;
+        state.vf_version += 1;
         state.wall.view_factors_s += t.elapsed().as_secs_f64();
     }
     // mechanics: rigid body or DEM

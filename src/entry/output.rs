@@ -57,7 +57,20 @@ pub fn checkpoint_path(run_dir: &Path) -> PathBuf {
     run_dir.join(CHECKPOINT_FILE)
 }
 
-pub fn write_checkpoint(path: &Path, s: &State) -> Result<()> {
+/// The view factors of a checkpoint, beside it.
+fn view_factor_path(ckpt: &Path) -> PathBuf {
+    ckpt.with_extension("view_factors.bin")
+}
+
+/// Writes the checkpoint; the view factors only when `vf_changed`.
+pub fn write_checkpoint(path: &Path, s: &State, vf_changed: bool) -> Result<()> {
+    if vf_changed {
+        let vp = view_factor_path(path);
+        write_atomic(&vp, |f| {
+            bincode::serialize_into(std::io::BufWriter::new(f), &(s.vf_version, &s.vf))
+                .map_err(|e| Error::io(&vp, format!("checkpoint: {e}")))
+        })?;
+    }
     write_atomic(path, |f| {
         bincode::serialize_into(std::io::BufWriter::new(f), s).map_err(|e| Error::io(path, format!("checkpoint: {e}")))
     })
@@ -65,7 +78,17 @@ pub fn write_checkpoint(path: &Path, s: &State) -> Result<()> {
 
 pub fn read_checkpoint(path: &Path) -> Result<State> {
     let f = std::fs::File::open(path).map_err(|e| Error::input(path, format!("cannot open the checkpoint to resume from: {e}")))?;
-    bincode::deserialize_from(std::io::BufReader::new(f)).map_err(|e| Error::input(path, format!("not a readable checkpoint: {e}")))
+    let mut s: State = bincode::deserialize_from(std::io::BufReader::new(f))
+        .map_err(|e| Error::input(path, format!("not a readable checkpoint: {e}")))?;
+    let vp = view_factor_path(path);
+    let f = std::fs::File::open(&vp).map_err(|e| Error::input(&vp, format!("cannot open the checkpoint's view factors: {e}")))?;
+    let (count, vf): (u64, Option<crate::radiation::ViewFactors>) = bincode::deserialize_from(std::io::BufReader::new(f))
+        .map_err(|e| Error::input(&vp, format!("not readable view factors: {e}")))?;
+    if count != s.vf_version {
+        return Err(Error::input(&vp, format!("view factors of version {count}, the checkpoint needs version {}", s.vf_version)));
+    }
+    s.vf = vf;
+    Ok(s)
 }
 
 /// Runs the coupled stage in `run_dir` and writes its files.
@@ -93,9 +116,11 @@ pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMe
     let mut final_snapshot: Option<(Vec<[f64; 3]>, Vec<f64>, Vec<f64>, Vec<u32>)> = None;
     {
         let hist = run_dir.join(ENTRY_HISTORY.file);
+        let mut vf_written = if opts.resume { state.vf_version } else { u64::MAX };
         let mut on_boundary = |s: &State| -> Result<()> {
             if s.ending.is_none() && last_ckpt.elapsed().as_secs_f64() >= interval {
-                write_checkpoint(&ckpt, s)?;
+                write_checkpoint(&ckpt, s, vf_written != s.vf_version)?;
+                vf_written = s.vf_version;
                 // the history so far, readable while a long run goes on
                 write_history(&hist, &s.history, meta)?;
                 last_ckpt = Instant::now();
@@ -128,6 +153,7 @@ pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMe
     write_history(&run_dir.join(ENTRY_HISTORY.file), &state.history, &m)?;
     plots(run_dir, cfg, &state, final_snapshot.as_ref())?;
     let _ = std::fs::remove_file(&ckpt);
+    let _ = std::fs::remove_file(view_factor_path(&ckpt));
     Ok(summary(&state, opts.resume, run_dir))
 }
 

@@ -14,6 +14,7 @@
 //! scale with — are those of the real air (docs/model.md).
 
 pub mod analytic;
+pub mod dsmc;
 pub mod free_molecular;
 pub mod maxwell;
 pub mod shadowed;
@@ -185,6 +186,13 @@ pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], 
     match cfg.solver {
         config::FlowSolver::FreeMolecular => free_molecular::FreeMolecular::from_config(cfg).solve(grid, wall_temperature_K, fs),
         config::FlowSolver::ShadowedFreeStream => Ok(shadowed::ShadowedFreeStream::from_config(cfg).solve(grid, fs)),
+        config::FlowSolver::Dsmc => Ok(dsmc::Dsmc::from_config(cfg).solve(grid, wall_temperature_K, fs)?.0),
+        config::FlowSolver::Auto => {
+            let choice = choose_solver(cfg, grid, fs);
+            let mut c = cfg.clone();
+            c.solver = choice.solver;
+            solve(&c, grid, wall_temperature_K, fs)
+        }
     }
 }
 
@@ -213,4 +221,29 @@ pub fn projected_area(grid: &SphereGrid, resolution: usize) -> f64 {
 /// Projected area of one sphere.
 pub fn sphere_area(radius_m: f64) -> f64 {
     PI * radius_m * radius_m
+}
+
+/// The choice of `flow.solver = "auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SolverChoice {
+    pub solver: config::FlowSolver,
+    /// λ∞ / D, D the largest extent of the aggregate.
+    pub knudsen_number: f64,
+    /// Estimated relative error of the drag from neglecting gas collisions
+    /// (`COLLISION_DRAG_COEFFICIENT` / Kn, docs/validation.md).
+    pub estimated_collision_error: f64,
+}
+
+/// Relative change of a sphere's drag by gas collisions, times Kn, in the
+/// near-free-molecular range (measured, docs/validation.md).
+pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.3;
+
+/// DSMC below `flow.auto_knudsen_threshold`, the collisionless solver above.
+pub fn choose_solver(cfg: &config::Flow, grid: &SphereGrid, fs: &FreeStream) -> SolverChoice {
+    let (lo, hi) = grid.bounds();
+    let d = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let sp = dsmc::collision::Vhs { mass_kg: fs.molecular_mass_kg, ..dsmc::collision::Vhs::n2() };
+    let kn = sp.mean_free_path(fs.number_density_m3, fs.temperature_K) / d;
+    let solver = if kn < cfg.auto_knudsen_threshold { config::FlowSolver::Dsmc } else { config::FlowSolver::FreeMolecular };
+    SolverChoice { solver, knudsen_number: kn, estimated_collision_error: COLLISION_DRAG_COEFFICIENT / kn }
 }

@@ -1,0 +1,497 @@
+//! Bird's direct simulation Monte Carlo (`flow.solver = "dsmc"`, Sects.
+//! 3.1–3.1.3): simulated N2 molecules, each standing for F_N real ones, in the
+//! cubic domain around the aggregate (`flow.domain_size_m`, the aggregate
+//! `flow.front_distance_m` behind the front face), moving in time steps shorter
+//! than the mean collision time and the cell crossing time; inflow of the
+//! drifting Maxwellian through the six faces, outflow where they leave; NTC
+//! collisions with the VHS model and Larsen–Borgnakke rotational exchange
+//! (`collision.rs`) in cells smaller than the local mean free path (a uniform
+//! grid of cells, each split into sub-cells where the sampled density of the
+//! transient makes the local mean free path short — the compressed gas in
+//! front of the meteoroid); the same diffuse, fully accommodating grain
+//! surfaces and the same expected-value tally as the free-molecular solver.
+//!
+//! Steady state: after `flow.dsmc_transient_flow_times` flow-through times
+//! L/U the number of molecules in the domain must have settled (the last two
+//! quarters of the transient within 2 %; the solver says so otherwise), then
+//! the loads are sampled for `flow.dsmc_sample_flow_times`, split into
+//! `flow.batches` consecutive windows whose spread gives the statistical
+//! errors. Every random stream is keyed by (seed, step, chunk or cell), and
+//! every sum is taken in a fixed order, so the result does not depend on the
+//! thread count.
+
+pub mod collision;
+
+use super::maxwell::{diffuse_velocity, flux_factor, inflow_normal_speed, normal_pair, rotational_energy};
+use super::{FlowSolution, FreeStream};
+use crate::config;
+use crate::constants::BOLTZMANN;
+use crate::error::{Error, Result};
+use crate::geometry::grid::{SphereGrid, NO_SPHERE};
+use collision::{ntc_cell, sigma_g_max_guess, Molecule, Vhs};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// The DSMC solver's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dsmc {
+    pub species: Vhs,
+    /// Simulated molecules in the domain at the free-stream density.
+    pub molecules_in_domain: u64,
+    /// Cells (or sub-cells) per local mean free path, at least.
+    pub cells_per_mean_free_path: f64,
+    pub max_cells_per_axis: usize,
+    /// Sub-cells per cell edge, at most.
+    pub max_subcells_per_axis: usize,
+    /// The step as a fraction of the smaller of the mean collision time and the cell crossing time.
+    pub time_step_fraction: f64,
+    pub transient_flow_times: f64,
+    pub sample_flow_times: f64,
+    pub batches: u32,
+    pub seed: u64,
+    pub max_reflections: u32,
+    /// Edge of the cubic domain (m) and the meteoroid's distance from its front face (m).
+    pub domain_size_m: f64,
+    pub front_distance_m: f64,
+}
+
+/// What a DSMC run reports besides the loads.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct DsmcStats {
+    pub steps: u64,
+    pub time_step_s: f64,
+    pub weight: f64,
+    pub cells: usize,
+    pub collision_cells: usize,
+    pub mean_molecules: f64,
+    pub molecule_moves: u64,
+    pub collisions: u64,
+    pub candidates: u64,
+    pub free_stream_mean_free_path_m: f64,
+    /// Relative change of the molecule count between the last two quarters of the transient.
+    pub transient_settling: f64,
+    pub steady: bool,
+    pub wall_time_s: f64,
+}
+
+#[derive(Clone, Copy)]
+struct Particle {
+    x: [f64; 3],
+    m: Molecule,
+}
+
+struct Face {
+    axis: usize,
+    sign: f64,
+    rate: f64,
+    remainder: f64,
+}
+
+/// A tally event: grain, Δv (3), ΔE/m.
+type Event = (u32, [f64; 4]);
+
+impl Dsmc {
+    pub fn from_config(cfg: &config::Flow) -> Self {
+        Dsmc {
+            species: Vhs::n2(),
+            molecules_in_domain: cfg.dsmc_molecules_in_domain,
+            cells_per_mean_free_path: cfg.dsmc_cells_per_mean_free_path,
+            max_cells_per_axis: cfg.dsmc_max_cells_per_axis as usize,
+            max_subcells_per_axis: cfg.dsmc_max_subcells_per_axis as usize,
+            time_step_fraction: cfg.dsmc_time_step_fraction,
+            transient_flow_times: cfg.dsmc_transient_flow_times,
+            sample_flow_times: cfg.dsmc_sample_flow_times,
+            batches: cfg.batches,
+            seed: cfg.seed,
+            max_reflections: cfg.max_reflections,
+            domain_size_m: cfg.domain_size_m,
+            front_distance_m: cfg.front_distance_m,
+        }
+    }
+
+    /// The domain: a cube of `domain_size_m`, its front face `front_distance_m`
+    /// ahead of the grains, centred on them across the flow.
+    pub fn domain(&self, grid: &SphereGrid) -> Result<([f64; 3], [f64; 3])> {
+        let (glo, ghi) = grid.bounds();
+        let l = self.domain_size_m;
+        let lo = [glo[0] - self.front_distance_m, 0.5 * (glo[1] + ghi[1]) - 0.5 * l, 0.5 * (glo[2] + ghi[2]) - 0.5 * l];
+        let hi = [lo[0] + l, lo[1] + l, lo[2] + l];
+        if (0..3).any(|k| ghi[k] > hi[k] || glo[k] < lo[k]) {
+            return Err(Error::value(
+                "flow.domain_size_m",
+                l,
+                &format!("must hold the aggregate ({:.3e} m along the flow, {:.3e} across) behind flow.front_distance_m", ghi[0] - glo[0], (ghi[1] - glo[1]).max(ghi[2] - glo[2])),
+            ));
+        }
+        Ok((lo, hi))
+    }
+
+    /// Solves the flow past the spheres of `grid`.
+    pub fn solve(&self, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<(FlowSolution, DsmcStats)> {
+        let start = std::time::Instant::now();
+        let sp = Vhs { mass_kg: fs.molecular_mass_kg, ..self.species };
+        let n_grains = grid.len();
+        let (lo, hi) = self.domain(grid)?;
+        let l = self.domain_size_m;
+        let volume = l * l * l;
+        let c = fs.most_probable_speed();
+        let sigma_gas = (BOLTZMANN * fs.temperature_K / sp.mass_kg).sqrt();
+        let kt_gas_per_m = sigma_gas * sigma_gas;
+        let weight = fs.number_density_m3 * volume / self.molecules_in_domain.max(1) as f64;
+        let lambda_inf = sp.mean_free_path(fs.number_density_m3, fs.temperature_K);
+        // cells: at most max per axis, at least cells_per_mfp per free-stream λ
+        let per_axis = ((l * self.cells_per_mean_free_path / lambda_inf).ceil() as usize).clamp(2, self.max_cells_per_axis.max(2));
+        let h = l / per_axis as f64;
+        let cells = per_axis.pow(3);
+        let cell_of = |x: &[f64; 3]| -> usize {
+            let i = (((x[0] - lo[0]) / h) as usize).min(per_axis - 1);
+            let j = (((x[1] - lo[1]) / h) as usize).min(per_axis - 1);
+            let k = (((x[2] - lo[2]) / h) as usize).min(per_axis - 1);
+            (i * per_axis + j) * per_axis + k
+        };
+        // inflow faces
+        let drift = [fs.speed_m_s, 0.0, 0.0];
+        let mut faces: Vec<Face> = Vec::with_capacity(6);
+        for axis in 0..3 {
+            for sign in [1.0, -1.0] {
+                let sn = sign * drift[axis] / c;
+                let rate = l * l * fs.number_density_m3 * c * flux_factor(sn) / (2.0 * PI.sqrt());
+                faces.push(Face { axis, sign, rate, remainder: 0.0 });
+            }
+        }
+        let flow_time = l / fs.speed_m_s.max(c);
+        let nu_inf = sp.collision_frequency(fs.number_density_m3, fs.temperature_K);
+        let mut dt = self.time_step_fraction * (h / (fs.speed_m_s + 3.0 * c)).min(1.0 / nu_inf);
+        let transient_steps = ((self.transient_flow_times * flow_time / dt).ceil() as u64).max(8);
+        let sigma_wall: Vec<f64> = wall_temperature_K.iter().map(|t| (BOLTZMANN * t / sp.mass_kg).sqrt()).collect();
+        let inside = |x: &[f64; 3]| (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
+
+        // initial fill: the free stream everywhere outside the grains
+        let mut rng0 = ChaCha8Rng::seed_from_u64(self.seed);
+        rng0.set_stream(u64::MAX);
+        let mut particles: Vec<Particle> = Vec::with_capacity(self.molecules_in_domain as usize * 2);
+        for _ in 0..self.molecules_in_domain {
+            let x = [lo[0] + l * rng0.random::<f64>(), lo[1] + l * rng0.random::<f64>(), lo[2] + l * rng0.random::<f64>()];
+            if grid.first_hit(x, [1.0, 0.0, 0.0], NO_SPHERE).is_some_and(|h| h.t == 0.0) {
+                continue;
+            }
+            let (g1, g2) = normal_pair(&mut rng0);
+            let (g3, _) = normal_pair(&mut rng0);
+            let v = [drift[0] + sigma_gas * g1, sigma_gas * g2, sigma_gas * g3];
+            particles.push(Particle { x, m: Molecule { velocity: v, rotational_energy_J: sp.mass_kg * rotational_energy(kt_gas_per_m, &mut rng0) } });
+        }
+
+        // collision cells: sub-cells per cell (1 until the transient has measured the density)
+        let mut sub = vec![1usize; cells];
+        let mut sub_start: Vec<usize> = (0..=cells).collect();
+        let mut sgmax = vec![sigma_g_max_guess(&sp, fs.temperature_K.max(wall_temperature_K.iter().cloned().fold(0.0, f64::max))).max(1e-30); cells];
+        let mut remainder = vec![0.0; cells];
+        let mut stats = DsmcStats { weight, cells, free_stream_mean_free_path_m: lambda_inf, ..Default::default() };
+
+        let batches = self.batches.max(2) as usize;
+        let sample_steps_total = |dt: f64| ((self.sample_flow_times * flow_time / dt).ceil() as u64).max(batches as u64);
+        let mut sample_steps = u64::MAX;
+        let mut sums = vec![vec![[0.0f64; 4]; n_grains]; batches];
+        let mut hits = vec![0u64; n_grains];
+        let mut counts = vec![];
+        let mut density = vec![0.0f64; cells];
+        let mut density_samples = 0u64;
+        let mut step: u64 = 0;
+        let mut sampling_from = transient_steps;
+        let max_refl = self.max_reflections;
+
+        // moves one particle for time `t`, tallying grain hits; false when it left the domain
+        let fly = |p: &mut Particle, mut t: f64, rng: &mut ChaCha8Rng, events: &mut Vec<Event>| -> bool {
+            let mut skip = NO_SPHERE;
+            let mut bounces = 0;
+            loop {
+                let v = p.m.velocity;
+                let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                if speed == 0.0 {
+                    return true;
+                }
+                let d = [v[0] / speed, v[1] / speed, v[2] / speed];
+                let reach = speed * t;
+                match grid.first_hit(p.x, d, skip) {
+                    Some(hit) if hit.t < reach && bounces < max_refl => {
+                        bounces += 1;
+                        let g = hit.sphere as usize;
+                        let cg = grid.centre(hit.sphere);
+                        let rg = grid.radius(hit.sphere);
+                        let q = [p.x[0] + hit.t * d[0] - cg[0], p.x[1] + hit.t * d[1] - cg[1], p.x[2] + hit.t * d[2] - cg[2]];
+                        let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                        let nrm = [q[0] / ql, q[1] / ql, q[2] / ql];
+                        let sw = sigma_wall[g];
+                        let vn_mean = (0.5 * PI).sqrt() * sw;
+                        let e_in = 0.5 * speed * speed + p.m.rotational_energy_J / sp.mass_kg;
+                        events.push((hit.sphere, [v[0] - vn_mean * nrm[0], v[1] - vn_mean * nrm[1], v[2] - vn_mean * nrm[2], e_in - 3.0 * sw * sw]));
+                        p.x = [cg[0] + nrm[0] * rg, cg[1] + nrm[1] * rg, cg[2] + nrm[2] * rg];
+                        p.m.velocity = diffuse_velocity(nrm, sw, rng);
+                        p.m.rotational_energy_J = sp.mass_kg * rotational_energy(sw * sw, rng);
+                        t -= hit.t / speed;
+                        skip = hit.sphere;
+                    }
+                    _ => {
+                        for k in 0..3 {
+                            p.x[k] += v[k] * t;
+                        }
+                        return inside(&p.x);
+                    }
+                }
+            }
+        };
+
+        const CHUNK: usize = 4096;
+        loop {
+            let sampling = step >= sampling_from;
+            if sampling && sample_steps == u64::MAX {
+                sample_steps = sample_steps_total(dt);
+            }
+            if sampling && step >= sampling_from + sample_steps {
+                break;
+            }
+            // inflow, face by face, each molecule moved by a random part of the step
+            let mut new: Vec<Particle> = vec![];
+            let mut new_events: Vec<Event> = vec![];
+            for (fi, f) in faces.iter_mut().enumerate() {
+                let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+                rng.set_stream((step << 4) | fi as u64);
+                let expected = f.rate * dt / weight + f.remainder;
+                let count = expected.floor();
+                f.remainder = expected - count;
+                let (a, b) = ((f.axis + 1) % 3, (f.axis + 2) % 3);
+                let sn = f.sign * drift[f.axis] / c;
+                for _ in 0..count as u64 {
+                    let mut x = [0.0; 3];
+                    x[f.axis] = if f.sign > 0.0 { lo[f.axis] } else { hi[f.axis] };
+                    x[a] = lo[a] + rng.random::<f64>() * l;
+                    x[b] = lo[b] + rng.random::<f64>() * l;
+                    let mut v = [0.0; 3];
+                    v[f.axis] = f.sign * c * inflow_normal_speed(sn, &mut rng);
+                    let (g1, g2) = normal_pair(&mut rng);
+                    v[a] = drift[a] + sigma_gas * g1;
+                    v[b] = drift[b] + sigma_gas * g2;
+                    let mut p = Particle { x, m: Molecule { velocity: v, rotational_energy_J: sp.mass_kg * rotational_energy(kt_gas_per_m, &mut rng) } };
+                    let frac: f64 = rng.random();
+                    if fly(&mut p, frac * dt, &mut rng, &mut new_events) {
+                        new.push(p);
+                    }
+                }
+            }
+            // move
+            let moved: Vec<(Vec<bool>, Vec<Event>)> = particles
+                .par_chunks_mut(CHUNK)
+                .enumerate()
+                .map(|(ci, chunk)| {
+                    let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ 0x5eed);
+                    rng.set_stream((step << 20) | ci as u64);
+                    let mut ev = vec![];
+                    let keep = chunk.iter_mut().map(|p| fly(p, dt, &mut rng, &mut ev)).collect();
+                    (keep, ev)
+                })
+                .collect();
+            stats.molecule_moves += particles.len() as u64;
+            let mut keep_all = Vec::with_capacity(particles.len());
+            for (k, ev) in &moved {
+                keep_all.extend_from_slice(k);
+                if sampling {
+                    let w = (((step - sampling_from) * batches as u64) / sample_steps) as usize;
+                    for (g, e) in ev {
+                        let s = &mut sums[w.min(batches - 1)][*g as usize];
+                        for q in 0..4 {
+                            s[q] += e[q];
+                        }
+                        hits[*g as usize] += 1;
+                    }
+                }
+            }
+            if sampling {
+                let w = (((step - sampling_from) * batches as u64) / sample_steps) as usize;
+                for (g, e) in &new_events {
+                    let s = &mut sums[w.min(batches - 1)][*g as usize];
+                    for q in 0..4 {
+                        s[q] += e[q];
+                    }
+                    hits[*g as usize] += 1;
+                }
+            }
+            let mut idx = 0;
+            particles.retain(|_| {
+                idx += 1;
+                keep_all[idx - 1]
+            });
+            particles.extend(new);
+            // sort into collision cells (counting sort: stable, deterministic)
+            let keys: Vec<usize> = particles
+                .par_iter()
+                .map(|p| {
+                    let cidx = cell_of(&p.x);
+                    let k = sub[cidx];
+                    if k == 1 {
+                        sub_start[cidx]
+                    } else {
+                        let hs = h / k as f64;
+                        let ci = cidx / (per_axis * per_axis);
+                        let cj = (cidx / per_axis) % per_axis;
+                        let ck = cidx % per_axis;
+                        let fx = (((p.x[0] - lo[0] - ci as f64 * h) / hs) as usize).min(k - 1);
+                        let fy = (((p.x[1] - lo[1] - cj as f64 * h) / hs) as usize).min(k - 1);
+                        let fz = (((p.x[2] - lo[2] - ck as f64 * h) / hs) as usize).min(k - 1);
+                        sub_start[cidx] + (fx * k + fy) * k + fz
+                    }
+                })
+                .collect();
+            let ncc = *sub_start.last().unwrap();
+            let mut start_of = vec![0usize; ncc + 1];
+            for &k in &keys {
+                start_of[k + 1] += 1;
+            }
+            for k in 0..ncc {
+                start_of[k + 1] += start_of[k];
+            }
+            let mut fill = start_of.clone();
+            let mut sorted = vec![Particle { x: [0.0; 3], m: Molecule::default() }; particles.len()];
+            for (p, &k) in particles.iter().zip(&keys) {
+                sorted[fill[k]] = *p;
+                fill[k] += 1;
+            }
+            particles = sorted;
+            // collisions, cell by cell in parallel
+            let mut slices: Vec<&mut [Particle]> = Vec::with_capacity(ncc);
+            let mut rest: &mut [Particle] = &mut particles;
+            for k in 0..ncc {
+                let (a, b) = rest.split_at_mut(start_of[k + 1] - start_of[k]);
+                slices.push(a);
+                rest = b;
+            }
+            let cell_volume: Vec<f64> = (0..cells).flat_map(|c| std::iter::repeat_n(h * h * h / sub[c].pow(3) as f64, sub[c].pow(3))).collect();
+            let results: Vec<(u64, u64)> = slices
+                .into_par_iter()
+                .zip(sgmax.par_iter_mut())
+                .zip(remainder.par_iter_mut())
+                .enumerate()
+                .map(|(k, ((sl, sg), rem))| {
+                    if sl.len() < 2 {
+                        return (0, 0);
+                    }
+                    let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ 0xc011);
+                    rng.set_stream((step << 24) | k as u64);
+                    let mut ms: Vec<Molecule> = sl.iter().map(|p| p.m).collect();
+                    let r = ntc_cell(&sp, &mut ms, cell_volume[k], weight, dt, sg, rem, &mut rng);
+                    for (p, m) in sl.iter_mut().zip(ms) {
+                        p.m = m;
+                    }
+                    (r.candidates, r.collisions)
+                })
+                .collect();
+            for (cand, col) in results {
+                stats.candidates += cand;
+                stats.collisions += col;
+            }
+            counts.push(particles.len());
+            // density of the second half of the transient, per cell
+            if !sampling && step >= transient_steps / 2 {
+                for k in 0..cells {
+                    let a = sub_start[k];
+                    let b = sub_start[k + 1];
+                    density[k] += (start_of[b] - start_of[a]) as f64;
+                }
+                density_samples += 1;
+            }
+            step += 1;
+            // end of the transient: refine the collision cells where the gas is dense
+            if step == transient_steps {
+                let mut nu_max = nu_inf;
+                for k in 0..cells {
+                    let n_local = density[k] / density_samples.max(1) as f64 * weight / (h * h * h);
+                    let lam = sp.mean_free_path(n_local.max(1.0), fs.temperature_K);
+                    nu_max = nu_max.max(sp.collision_frequency(n_local, fs.temperature_K));
+                    sub[k] = ((h * self.cells_per_mean_free_path / lam).ceil() as usize).clamp(1, self.max_subcells_per_axis.max(1));
+                }
+                let mut starts = vec![0usize; cells + 1];
+                for k in 0..cells {
+                    starts[k + 1] = starts[k] + sub[k].pow(3);
+                }
+                // (σg)_max and remainders carried to every sub-cell of a cell
+                let old_sg = sgmax.clone();
+                sgmax = (0..cells).flat_map(|k| std::iter::repeat_n(old_sg[sub_start[k]], sub[k].pow(3))).collect();
+                remainder = vec![0.0; starts[cells]];
+                sub_start = starts;
+                stats.collision_cells = sub_start[cells];
+                // a shorter step if the dense gas collides faster
+                let h_min = h / sub.iter().cloned().max().unwrap_or(1) as f64;
+                let dt_new = self.time_step_fraction * (h_min / (fs.speed_m_s + 3.0 * c)).min(1.0 / nu_max);
+                if dt_new < dt {
+                    dt = dt_new;
+                }
+                sampling_from = step;
+                let q = counts.len() / 4;
+                if q > 0 {
+                    let mean = |s: &[usize]| s.iter().sum::<usize>() as f64 / s.len() as f64;
+                    let (a, b) = (mean(&counts[2 * q..3 * q]), mean(&counts[3 * q..]));
+                    stats.transient_settling = (b / a - 1.0).abs();
+                    stats.steady = stats.transient_settling < 0.02;
+                }
+            }
+        }
+        stats.steps = step;
+        stats.time_step_s = dt;
+        stats.collision_cells = stats.collision_cells.max(cells);
+        stats.mean_molecules = counts.iter().skip(sampling_from as usize).sum::<usize>() as f64 / (counts.len() as f64 - sampling_from as f64).max(1.0);
+        // loads: Σ Δv m F_N / t_sample
+        let t_sample = sample_steps as f64 * dt;
+        let w = weight * sp.mass_kg / t_sample;
+        let bf = batches as f64;
+        let mut sol = FlowSolution {
+            solver: config::FlowSolver::Dsmc,
+            free_stream: *fs,
+            force_N: vec![[0.0; 3]; n_grains],
+            force_err_N: vec![[0.0; 3]; n_grains],
+            heat_W: vec![0.0; n_grains],
+            heat_err_W: vec![0.0; n_grains],
+            hits: hits.clone(),
+            total_force_N: [0.0; 3],
+            total_force_err_N: [0.0; 3],
+            total_heat_W: 0.0,
+            total_heat_err_W: 0.0,
+            molecules: stats.molecule_moves,
+            interactions: hits.iter().sum(),
+            trapped: 0,
+            wall_time_s: 0.0,
+        };
+        let err = |tot: f64, per: &mut dyn Iterator<Item = f64>| -> f64 {
+            (per.map(|x| (bf * x - tot).powi(2)).sum::<f64>() / (bf * (bf - 1.0))).sqrt()
+        };
+        let mut totals = vec![[0.0f64; 4]; batches];
+        for (b, s) in sums.iter().enumerate() {
+            for g in 0..n_grains {
+                for q in 0..3 {
+                    sol.force_N[g][q] += w * s[g][q];
+                    totals[b][q] += w * s[g][q];
+                }
+                sol.heat_W[g] += w * s[g][3];
+                totals[b][3] += w * s[g][3];
+            }
+        }
+        for g in 0..n_grains {
+            for q in 0..3 {
+                sol.force_err_N[g][q] = err(sol.force_N[g][q], &mut sums.iter().map(|s| w * s[g][q]));
+            }
+            sol.heat_err_W[g] = err(sol.heat_W[g], &mut sums.iter().map(|s| w * s[g][3]));
+        }
+        for q in 0..3 {
+            sol.total_force_N[q] = totals.iter().map(|t| t[q]).sum();
+            sol.total_force_err_N[q] = err(sol.total_force_N[q], &mut totals.iter().map(|t| t[q]));
+        }
+        sol.total_heat_W = totals.iter().map(|t| t[3]).sum();
+        sol.total_heat_err_W = err(sol.total_heat_W, &mut totals.iter().map(|t| t[3]));
+        if sol.force_N.iter().flatten().chain(&sol.heat_W).any(|v| !v.is_finite()) {
+            return Err(Error::Numerical(format!("DSMC gave a non-finite load (free stream {fs:?})")));
+        }
+        stats.wall_time_s = start.elapsed().as_secs_f64();
+        sol.wall_time_s = stats.wall_time_s;
+        Ok((sol, stats))
+    }
+}
