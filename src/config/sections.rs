@@ -233,9 +233,9 @@ pub struct Flow {
     pub dsmc_max_subcells_per_axis: u32,
     /// DSMC: the step as a fraction of the mean collision time and of the cell crossing time (–). Default 0.25.
     pub dsmc_time_step_fraction: f64,
-    /// DSMC: transient before sampling, in flow-through times L/U (–). Default 3.
+    /// DSMC: transient before sampling, in residence times L/c_w of the gas the grains re-emit (–). Default 3.
     pub dsmc_transient_flow_times: f64,
-    /// DSMC: sampling, in flow-through times (–). Default 20.
+    /// DSMC: sampling, in free-stream flow-through times L/U (–). Default 20.
     pub dsmc_sample_flow_times: f64,
 }
 

@@ -11,10 +11,12 @@
 //! front of the meteoroid); the same diffuse, fully accommodating grain
 //! surfaces and the same expected-value tally as the free-molecular solver.
 //!
-//! Steady state: after `flow.dsmc_transient_flow_times` flow-through times
-//! L/U the number of molecules in the domain must have settled (the last two
+//! Steady state: after `flow.dsmc_transient_flow_times` residence times
+//! L/c_w of the gas the grains re-emit (c_w = √(2kT_w/m), slower than the free
+//! stream) the number of molecules in the domain must have settled (the last two
 //! quarters of the transient within 2 %; the solver says so otherwise), then
-//! the loads are sampled for `flow.dsmc_sample_flow_times`, split into
+//! the loads are sampled for `flow.dsmc_sample_flow_times` free-stream
+//! flow-through times L/U, split into
 //! `flow.batches` consecutive windows whose spread gives the statistical
 //! errors. Every random stream is keyed by (seed, step, chunk or cell), and
 //! every sum is taken in a fixed order, so the result does not depend on the
@@ -161,10 +163,15 @@ impl Dsmc {
                 faces.push(Face { axis, sign, rate, remainder: 0.0 });
             }
         }
+        // the free stream crosses the domain in L/U; the gas re-emitted by the
+        // grains, at the walls' thermal speed, takes L/c_w to leave: the transient
+        // is counted in the slower of the two
         let flow_time = l / fs.speed_m_s.max(c);
+        let t_wall_max = wall_temperature_K.iter().cloned().fold(fs.temperature_K.min(1e30), f64::max);
+        let residence_time = l / (2.0 * BOLTZMANN * t_wall_max / sp.mass_kg).sqrt().min(fs.speed_m_s.max(c));
         let nu_inf = sp.collision_frequency(fs.number_density_m3, fs.temperature_K);
         let mut dt = self.time_step_fraction * (h / (fs.speed_m_s + 3.0 * c)).min(1.0 / nu_inf);
-        let transient_steps = ((self.transient_flow_times * flow_time / dt).ceil() as u64).max(8);
+        let transient_steps = ((self.transient_flow_times * residence_time / dt).ceil() as u64).max(8);
         let sigma_wall: Vec<f64> = wall_temperature_K.iter().map(|t| (BOLTZMANN * t / sp.mass_kg).sqrt()).collect();
         let inside = |x: &[f64; 3]| (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
 

@@ -1,0 +1,217 @@
+//! DSMC verifications: conservation in collisions, the equilibrium VHS
+//! collision rate, translational and rotational relaxation at the theoretical
+//! rates, and agreement with the free-molecular solver at a large Knudsen number.
+
+use dustball::constants::BOLTZMANN;
+use dustball::flow::dsmc::collision::{collide, ntc_cell, sigma_g_max_guess, Molecule, Vhs};
+use dustball::flow::maxwell::{normal_pair, rotational_energy};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn gas(sp: &Vhs, n: usize, t_xyz: [f64; 3], t_rot: f64, seed: u64) -> Vec<Molecule> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            let (a, b) = normal_pair(&mut rng);
+            let (c, _) = normal_pair(&mut rng);
+            let s = |t: f64| (BOLTZMANN * t / sp.mass_kg).sqrt();
+            Molecule {
+                velocity: [s(t_xyz[0]) * a, s(t_xyz[1]) * b, s(t_xyz[2]) * c],
+                rotational_energy_J: sp.mass_kg * rotational_energy(BOLTZMANN * t_rot / sp.mass_kg, &mut rng),
+            }
+        })
+        .collect()
+}
+
+/// Translational temperatures per axis and the rotational one.
+fn temperatures(sp: &Vhs, g: &[Molecule]) -> ([f64; 3], f64) {
+    let n = g.len() as f64;
+    let mut mean = [0.0; 3];
+    for m in g {
+        for k in 0..3 {
+            mean[k] += m.velocity[k] / n;
+        }
+    }
+    let mut t = [0.0; 3];
+    let mut e_rot = 0.0;
+    for m in g {
+        for k in 0..3 {
+            t[k] += sp.mass_kg * (m.velocity[k] - mean[k]).powi(2) / (n * BOLTZMANN);
+        }
+        e_rot += m.rotational_energy_J / n;
+    }
+    (t, e_rot / BOLTZMANN)
+}
+
+#[test]
+fn collisions_conserve_momentum_and_energy_to_round_off() {
+    let sp = Vhs::n2();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let g = gas(&sp, 2000, [3000.0; 3], 800.0, 2);
+    for k in 0..1000 {
+        let (mut a, mut b) = (g[2 * k], g[2 * k + 1]);
+        let p0: Vec<f64> = (0..3).map(|i| a.velocity[i] + b.velocity[i]).collect();
+        let e = |a: &Molecule, b: &Molecule| {
+            let sq = |v: [f64; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+            0.5 * sp.mass_kg * (sq(a.velocity) + sq(b.velocity)) + a.rotational_energy_J + b.rotational_energy_J
+        };
+        let e0 = e(&a, &b);
+        collide(&sp, &mut a, &mut b, &mut rng);
+        let scale = (0..3).map(|i| g[2 * k].velocity[i].abs() + g[2 * k + 1].velocity[i].abs()).fold(0.0, f64::max);
+        for i in 0..3 {
+            assert!((a.velocity[i] + b.velocity[i] - p0[i]).abs() < 1e-13 * scale);
+        }
+        assert!((e(&a, &b) - e0).abs() < 1e-13 * e0, "energy {} vs {e0}", e(&a, &b));
+        assert!(a.rotational_energy_J >= 0.0 && b.rotational_energy_J >= 0.0);
+    }
+}
+
+/// A gas at rest in one cell: the NTC scheme collides at the equilibrium rate
+/// ½ n ν V of the VHS model (Bird 4.64) within 2 %.
+#[test]
+fn the_collision_rate_of_a_gas_at_rest_is_the_vhs_theory() {
+    let sp = Vhs::n2();
+    for &t in &[300.0, 1500.0] {
+        let n_sim = 20_000;
+        let n_real = 1e20;
+        let volume = 1e-6;
+        let weight = n_real * volume / n_sim as f64;
+        let mut g = gas(&sp, n_sim, [t; 3], t, 3);
+        let nu = sp.collision_frequency(n_real, t);
+        let dt = 0.02 / nu;
+        let mut sgmax = sigma_g_max_guess(&sp, t);
+        let mut rem = 0.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        // settle (σg)_max, then count
+        for _ in 0..20 {
+            ntc_cell(&sp, &mut g, volume, weight, dt, &mut sgmax, &mut rem, &mut rng);
+        }
+        let steps = 200;
+        let mut collisions = 0;
+        for _ in 0..steps {
+            collisions += ntc_cell(&sp, &mut g, volume, weight, dt, &mut sgmax, &mut rem, &mut rng).collisions;
+        }
+        // simulated collisions expected: ½ N ν dt per step (N(N−1) pairs: ν (N−1)/N)
+        let expected = 0.5 * n_sim as f64 * nu * (n_sim - 1) as f64 / n_sim as f64 * dt * steps as f64;
+        let ratio = collisions as f64 / expected;
+        assert!((ratio - 1.0).abs() < 0.02, "T = {t} K: {collisions} collisions, expected {expected:.0} (ratio {ratio:.4})");
+    }
+}
+
+/// A translational anisotropy (T_x ≠ T_y = T_z, rotation frozen) decays at
+/// the rate p/μ of the VHS viscosity (exact for Maxwell molecules, within a
+/// few per cent for VHS N2): within 5 %.
+#[test]
+fn a_translational_anisotropy_relaxes_at_the_viscous_rate() {
+    let mut sp = Vhs::n2();
+    sp.rotational_collision_number = f64::INFINITY;
+    let t0 = 500.0;
+    let n_sim = 100_000;
+    let n_real = 1e21;
+    let volume = 1e-6;
+    let weight = n_real * volume / n_sim as f64;
+    let mut g = gas(&sp, n_sim, [1.2 * t0, 0.9 * t0, 0.9 * t0], t0, 5);
+    let rate = n_real * BOLTZMANN * t0 / sp.viscosity(t0);
+    let dt = 0.02 / rate;
+    let mut sgmax = sigma_g_max_guess(&sp, t0);
+    let mut rem = 0.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let (t_start, _) = temperatures(&sp, &g);
+    let d0 = t_start[0] - 0.5 * (t_start[1] + t_start[2]);
+    let steps = 50; // one relaxation time
+    for _ in 0..steps {
+        ntc_cell(&sp, &mut g, volume, weight, dt, &mut sgmax, &mut rem, &mut rng);
+    }
+    let (t_end, _) = temperatures(&sp, &g);
+    let d1 = t_end[0] - 0.5 * (t_end[1] + t_end[2]);
+    let measured = -(d1 / d0).ln() / (steps as f64 * dt);
+    assert!((measured / rate - 1.0).abs() < 0.05, "measured {measured:.4e} /s, p/μ = {rate:.4e} /s");
+}
+
+/// Rotation started cold relaxes towards the translational temperature at
+/// the rate of the Larsen–Borgnakke exchange (`Vhs::rotational_relaxation_rate`).
+#[test]
+fn rotation_relaxes_at_the_larsen_borgnakke_rate() {
+    let sp = Vhs::n2();
+    let t0 = 1000.0;
+    let n_sim = 100_000;
+    let n_real = 1e21;
+    let volume = 1e-6;
+    let weight = n_real * volume / n_sim as f64;
+    // T_tr 1000 K, T_rot 800 K: equilibrium at (3·1000 + 2·800)/5 = 920 K
+    let mut g = gas(&sp, n_sim, [t0; 3], 0.8 * t0, 7);
+    let t_eq = (3.0 * t0 + 2.0 * 0.8 * t0) / 5.0;
+    let rate = sp.rotational_relaxation_rate(n_real, t_eq);
+    let dt = 0.02 / rate;
+    let mut sgmax = sigma_g_max_guess(&sp, t0);
+    let mut rem = 0.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let diff = |g: &[Molecule]| {
+        let (t, r) = temperatures(&sp, g);
+        (t[0] + t[1] + t[2]) / 3.0 - r
+    };
+    let d0 = diff(&g);
+    let energy = |g: &[Molecule]| {
+        let (t, r) = temperatures(&sp, g);
+        1.5 * (t[0] + t[1] + t[2]) / 3.0 + r
+    };
+    let e0 = energy(&g);
+    let steps = 50;
+    for _ in 0..steps {
+        ntc_cell(&sp, &mut g, volume, weight, dt, &mut sgmax, &mut rem, &mut rng);
+    }
+    let d1 = diff(&g);
+    let measured = -(d1 / d0).ln() / (steps as f64 * dt);
+    assert!((measured / rate - 1.0).abs() < 0.05, "measured {measured:.4e} /s, LB theory {rate:.4e} /s");
+    // and the total energy is unchanged (momentum too: the thermal energy is exact)
+    assert!((energy(&g) / e0 - 1.0).abs() < 1e-9, "{} vs {e0}", energy(&g));
+}
+
+#[test]
+fn vhs_n2_has_the_right_viscosity_and_mean_free_path() {
+    let sp = Vhs::n2();
+    // Bird's VHS N2 reproduces μ(273 K) = 1.656e-5 Pa s
+    assert!((sp.viscosity(273.0) / 1.656e-5 - 1.0).abs() < 0.01, "{}", sp.viscosity(273.0));
+    // at 100 km (n ≈ 1.2e19 m⁻³, T ≈ 195 K) λ is of order 10 cm (the paper: 14 cm)
+    let lam = sp.mean_free_path(1.2e19, 195.0);
+    assert!(lam > 0.05 && lam < 0.3, "{lam}");
+}
+
+/// At Kn = λ∞/D ≈ 1000 the gas hardly collides: DSMC and the collisionless
+/// solver give the same drag and heat on a sphere within their statistical
+/// errors (3σ of the difference).
+#[test]
+fn dsmc_agrees_with_the_free_molecular_solver_at_a_large_knudsen_number() {
+    use dustball::flow::dsmc::Dsmc;
+    use dustball::flow::free_molecular::FreeMolecular;
+    use dustball::flow::FreeStream;
+    use dustball::geometry::grid::SphereGrid;
+    let r = 1e-3;
+    let grid = SphereGrid::new(&[[0.0; 3]], &[r]);
+    let sp = Vhs::n2();
+    let t_inf = 300.0;
+    // λ = 1000 D
+    let n = sp.collision_frequency(1.0, t_inf);
+    let c_mean = (8.0 * BOLTZMANN * t_inf / (std::f64::consts::PI * sp.mass_kg)).sqrt();
+    let n_inf = c_mean / (n * 1000.0 * 2.0 * r);
+    let fs = FreeStream::n2(8000.0, n_inf, t_inf);
+    let wall = [500.0];
+    let mut cfg = dustball::config::Config::default().flow;
+    cfg.domain_size_m = 8e-3;
+    cfg.front_distance_m = 2e-3;
+    cfg.dsmc_molecules_in_domain = 100_000;
+    cfg.dsmc_sample_flow_times = 40.0;
+    cfg.batches = 16;
+    let (d, stats) = Dsmc::from_config(&cfg).solve(&grid, &wall, &fs).unwrap();
+    eprintln!("{stats:?}");
+    assert!(stats.steady, "settled to {}", stats.transient_settling);
+    assert!(stats.collisions < stats.molecule_moves / 500, "{} collisions in {} moves", stats.collisions, stats.molecule_moves);
+    let fm = FreeMolecular { molecules: 2_000_000, batches: 16, seed: 9, max_reflections: 100 }.solve(&grid, &wall, &fs).unwrap();
+    let z = |a: f64, ea: f64, b: f64, eb: f64| (a - b).abs() / (ea * ea + eb * eb).sqrt();
+    let zd = z(d.total_force_N[0], d.total_force_err_N[0], fm.total_force_N[0], fm.total_force_err_N[0]);
+    let zq = z(d.total_heat_W, d.total_heat_err_W, fm.total_heat_W, fm.total_heat_err_W);
+    assert!(zd < 3.0, "drag {} ± {} vs {} ± {}", d.total_force_N[0], d.total_force_err_N[0], fm.total_force_N[0], fm.total_force_err_N[0]);
+    assert!(zq < 3.0, "heat {} ± {} vs {} ± {}", d.total_heat_W, d.total_heat_err_W, fm.total_heat_W, fm.total_heat_err_W);
+    // and the DSMC error is small enough for the test to mean something
+    assert!(d.total_force_err_N[0] < 0.02 * d.total_force_N[0]);
+}
