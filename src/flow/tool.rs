@@ -93,7 +93,18 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
     let wall = req.wall_temperature_K.unwrap_or_else(|| cfg.initial_temperature_K());
     let walls = vec![wall; ids.len()];
     let grid = SphereGrid::new(&centres, &radii);
-    let sol = solve(&flow_cfg, &grid, &walls, &fs)?;
+    // "auto" picks by the Knudsen number; DSMC also reports its own statistics
+    let choice = super::choose_solver(&flow_cfg, &grid, &fs);
+    let requested = flow_cfg.solver;
+    if requested == crate::config::FlowSolver::Auto {
+        flow_cfg.solver = choice.solver;
+    }
+    let (sol, dsmc_stats) = if flow_cfg.solver == crate::config::FlowSolver::Dsmc {
+        let (s, st) = super::dsmc::Dsmc::from_config(&flow_cfg).solve(&grid, &walls, &fs)?;
+        (s, Some(st))
+    } else {
+        (solve(&flow_cfg, &grid, &walls, &fs)?, None)
+    };
     let area = match req.sphere_radius_m {
         Some(r) => sphere_area(r),
         None => projected_area(&grid, 1024),
@@ -139,7 +150,13 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
         "heat_transfer_coefficient_err": sol.total_heat_err_W / e,
         "wall_time_s": sol.wall_time_s,
         "grain_loads": run_dir.join(GRAIN_LOADS.file),
+        "requested_solver": requested.name(),
+        "knudsen_number": choice.knudsen_number,
+        "estimated_collision_error": choice.estimated_collision_error,
     });
+    if let Some(st) = dsmc_stats {
+        out["dsmc"] = serde_json::to_value(st).expect("json");
+    }
     if req.sphere_radius_m.is_some() {
         let (d, h) = super::analytic::sphere_coefficients(&fs, wall);
         out["closed_form"] = json!({"drag_coefficient": d, "heat_transfer_coefficient": h});
