@@ -133,6 +133,21 @@ enum What {
         #[arg(long, value_delimiter = ',', default_value = "0.5,1,2")]
         factors: Vec<f64>,
     },
+    /// A sphere (diameter D = 2 mm, N2 at 300 K, 8 km/s: s = 19, T_w = 300 K)
+    /// at several Knudsen numbers λ∞/D: DSMC against the collisionless solver,
+    /// drag and heat coefficients, cost, and the DSMC rates (moves and
+    /// collisions per second per core).
+    DsmcSphere {
+        #[arg(long, value_delimiter = ',', default_value = "100,30,10")]
+        knudsen: Vec<f64>,
+        /// Domain edge in sphere diameters.
+        #[arg(long, default_value_t = 20.0)]
+        domain_diameters: f64,
+        #[arg(long, default_value_t = 200_000)]
+        molecules: u64,
+        #[arg(long, default_value_t = 40.0)]
+        sample_flow_times: f64,
+    },
 }
 
 fn main() {
@@ -212,6 +227,9 @@ fn main() {
         }
         What::Dem { steps, repeat } => dem_bench(&cfg, steps, repeat),
         What::Coupling { factors } => coupling_bench(&cfg, &args.common.run_dir, &factors),
+        What::DsmcSphere { knudsen, domain_diameters, molecules, sample_flow_times } => {
+            dsmc_sphere_bench(&cfg, &knudsen, domain_diameters, molecules, sample_flow_times)
+        }
         What::Flow { height_m, molecules, reference } => flow_bench(&cfg, height_m, &molecules, reference),
         What::ViewFactors { rays } => view_factor_bench(&cfg, &rays),
         What::FlowValidation => flow_validation(),
@@ -742,5 +760,54 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
             end / 1e3,
             ph / 1e3
         );
+    }
+}
+
+fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: f64, molecules: u64, sample_flow_times: f64) {
+    use dustball::flow::dsmc::{collision::Vhs, Dsmc};
+    use dustball::flow::free_molecular::FreeMolecular;
+    use dustball::flow::FreeStream;
+    use dustball::geometry::grid::SphereGrid;
+    let r = 1e-3;
+    let grid = SphereGrid::new(&[[0.0; 3]], &[r]);
+    let sp = Vhs::n2();
+    let (t_inf, u, t_w) = (300.0, 8000.0, 300.0);
+    let threads = rayon::current_num_threads() as f64;
+    println!("| Kn | C_D DSMC | C_D free-molecular | ΔC_D / C_D | Kn × ΔC_D/C_D | C_H DSMC | C_H free-mol. | ΔC_H / C_H | DSMC wall (s) | FM wall (s) | steady | moves / s / core | collisions / s / core |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for &kn in knudsen {
+        let lambda = kn * 2.0 * r;
+        let n_inf = sp.mean_free_path(1.0, t_inf) / lambda; // λ ∝ 1/n
+        let fs = FreeStream::n2(u, n_inf, t_inf);
+        let mut c = cfg.flow.clone();
+        c.domain_size_m = domain_diameters * 2.0 * r;
+        c.front_distance_m = 0.25 * c.domain_size_m;
+        c.dsmc_molecules_in_domain = molecules;
+        c.dsmc_sample_flow_times = sample_flow_times;
+        c.batches = 16;
+        let (d, st) = exit_on_error(Dsmc::from_config(&c).solve(&grid, &[t_w], &fs));
+        let fm = exit_on_error(FreeMolecular { molecules: 4_000_000, batches: 16, seed: 9, max_reflections: 100 }.solve(&grid, &[t_w], &fs));
+        let q = fs.dynamic_pressure() * std::f64::consts::PI * r * r;
+        let e = fs.energy_flux() * std::f64::consts::PI * r * r;
+        let (cd, cdf) = (d.total_force_N[0] / q, fm.total_force_N[0] / q);
+        let (ecd, ecdf) = (d.total_force_err_N[0] / q, fm.total_force_err_N[0] / q);
+        let (ch, chf) = (d.total_heat_W / e, fm.total_heat_W / e);
+        let (ech, echf) = (d.total_heat_err_W / e, fm.total_heat_err_W / e);
+        let dd = cd / cdf - 1.0;
+        let edd = (ecd * ecd + ecdf * ecdf).sqrt() / cdf;
+        println!(
+            "| {kn} | {cd:.4} ± {ecd:.4} | {cdf:.4} ± {ecdf:.4} | {:+.2} ± {:.2} % | {:+.3} | {ch:.4} ± {ech:.4} | {chf:.4} ± {echf:.4} | {:+.2} % | {:.1} | {:.2} | {} ({:.3}) | {:.2e} | {:.2e} |",
+            100.0 * dd,
+            100.0 * edd,
+            kn * dd,
+            100.0 * (ch / chf - 1.0),
+            st.wall_time_s,
+            fm.wall_time_s,
+            st.steady,
+            st.transient_settling,
+            st.molecule_moves as f64 / st.wall_time_s / threads,
+            st.collisions as f64 / st.wall_time_s / threads
+        );
+        let _ = echf;
     }
 }
