@@ -156,17 +156,18 @@ fn a_grain_leaving_the_domain_is_handed_over_once() {
     assert!((sp - cfg.trajectory.initial_speed_m_s).abs() < 50.0, "{sp}");
 }
 
-/// The heat balance runs on its own step: halving the transient (heat) step
-/// changes the grain temperatures after 0.2 s of flight by far less than the
-/// heating itself.
+/// The heat balance runs on its own step (`thermal.step_s`), apart from the
+/// mechanics' 1 ms transient step: heat steps of 1, 5 and 20 ms over 0.2 s of
+/// rigid flight near 118 km (fast heating, ~0.1 s time constant) give grain
+/// temperatures within 3 % of the heating itself, converging at first order.
 #[test]
 fn the_heat_step_splitting_does_not_change_the_result() {
-    let temps = |dt: f64| {
+    let temps = |heat_dt: f64| {
         let mut cfg = small_config(5e-8, 118e3);
         cfg.coupling.mechanics = Mechanics::Rigid;
-        cfg.coupling.transient_step_s = dt;
+        cfg.thermal.step_s = heat_dt;
         cfg.entry.min_height_m = 115.5e3;
-        cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for both steps
+        cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for all
         cfg.coupling.density_change = 10.0;
         cfg.coupling.temperature_change = 10.0;
         cfg.coupling.rotation_angle_deg = 1e9;
@@ -175,18 +176,21 @@ fn the_heat_step_splitting_does_not_change_the_result() {
         t.sort_by_key(|p| p.0);
         (t, s.time_s)
     };
-    let (a, ta) = temps(2e-3);
-    let (b, tb) = temps(1e-3);
-    let (c, _) = temps(0.5e-3);
-    assert!((ta - tb).abs() < 2.1e-3);
+    let (a, ta) = temps(1e-3);
+    let (b, tb) = temps(5e-3);
+    let (c, tc) = temps(20e-3);
+    assert!(ta == tb && tb == tc, "same flight: {ta} {tb} {tc}");
     let t0 = 278.4;
-    let rise: f64 = b.iter().map(|p| p.1 - t0).sum::<f64>() / b.len() as f64;
+    let rise: f64 = a.iter().map(|p| p.1 - t0).sum::<f64>() / a.len() as f64;
     assert!(rise > 50.0, "heated by {rise} K");
     let diff = |x: &[(u32, f64)], y: &[(u32, f64)]| x.iter().zip(y).map(|(p, q)| (p.1 - q.1).abs()).fold(0.0, f64::max);
-    let (dab, dbc) = (diff(&a, &b), diff(&b, &c));
-    // the difference is the trajectory's last step (different end times) plus O(dt)
-    assert!(dab < 0.02 * rise, "2 ms vs 1 ms: {dab} K of {rise} K");
-    assert!(dbc < 0.02 * rise, "1 ms vs 0.5 ms: {dbc} K");
+    let (dab, dac) = (diff(&a, &b), diff(&a, &c));
+    assert!(dab < 0.01 * rise, "1 ms vs 5 ms: {dab} K of {rise} K");
+    assert!(dac < 0.03 * rise, "1 ms vs 20 ms: {dac} K of {rise} K");
+    // first order: from 5 to 20 ms (errors against 1 ms: 4 and 19 units) the error grows ~4.75×
+    let ratio = dac / dab;
+    assert!(ratio > 3.0 && ratio < 7.0, "error ratio {ratio}");
+    eprintln!("heat step 5 ms: {dab:.3} K, 20 ms: {dac:.3} K of a {rise:.1} K rise");
 }
 
 fn bin(name: &str) -> PathBuf {

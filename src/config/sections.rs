@@ -335,6 +335,9 @@ pub struct Thermal {
     /// Initial grain temperature (K). Default: T_env of Eq. 12 (278.4 K for ε = 1, E_0 = 1362 W m⁻²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_temperature_K: Option<f64>,
+    /// The heat balance's own step in the coupled stage (s): it runs every this much simulated time
+    /// (and at the end of each transient). Default 0.01 (thermal time scales are 0.1–1 s; docs/benchmarks.md).
+    pub step_s: f64,
     /// Relative temperature change that ends the Jacobi sweeps of a backward-Euler heat step (–). Default 1e-10.
     pub tolerance: f64,
     /// Most Jacobi sweeps per heat step. Default 200.
@@ -343,7 +346,7 @@ pub struct Thermal {
 
 impl Default for Thermal {
     fn default() -> Self {
-        Thermal { initial_temperature_K: None, tolerance: 1e-10, max_sweeps: 200 }
+        Thermal { initial_temperature_K: None, step_s: 0.01, tolerance: 1e-10, max_sweeps: 200 }
     }
 }
 

@@ -196,6 +196,7 @@ impl Config {
             return Err(Error::value("coupling.rigid_probe_steps", &c.rigid_probe_steps.to_string(), "must be an integer >= 10"));
         }
         positive("thermal.tolerance", self.thermal.tolerance)?;
+        positive("thermal.step_s", self.thermal.step_s)?;
         if self.thermal.max_sweeps == 0 {
             return Err(Error::value("thermal.max_sweeps", "0", "must be an integer >= 1"));
         }

@@ -530,7 +530,6 @@ pub fn run(
     on_snapshot: &mut dyn FnMut(&State, &[u32]) -> Result<()>,
 ) -> Result<()> {
     let cfg = &setup.cfg;
-    let cp = cfg.material.specific_heat_J_kg_K;
     let rho = cfg.material.grain_density_kg_m3;
     let wall0 = Instant::now() - std::time::Duration::from_secs_f64(state.wall.total_s);
     let half = 0.5 * cfg.flow.domain_size_m;
@@ -565,6 +564,7 @@ pub fn run(
             let kf = to.density() * to.speed_m_s.powi(2) / (from.density() * from.speed_m_s.powi(2));
             (kf, kf * to.speed_m_s / from.speed_m_s)
         };
+        let mut heat_pending = 0.0;
         loop {
             let n = state.len();
             let dt = if rigid { cfg.coupling.transient_step_s } else { cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s };
@@ -625,44 +625,12 @@ pub fn run(
                 state.counts.bonds = contacts.len() as u64;
                 state.counts.yielding = 0;
             }
-            // heat
-            let t = Instant::now();
-            let conv: Vec<f64> = state.flow_heat.iter().map(|q| q * load_k.1).collect();
-            let k_c = cfg.material.conductivity_W_m_K;
-            let cond: Vec<(u32, u32, f64)> = contacts.iter().map(|&(i, j, d, r)| (i, j, contact_conductance(k_c, d, r))).collect();
-            let mut tg = ThermalGrains {
-                temperature_K: std::mem::take(&mut state.temperature),
-                mass_kg: std::mem::take(&mut state.mass),
-                radius_m: std::mem::take(&mut state.radius),
-            };
-            let m_before = tg.mass_kg.clone();
-            let c = Couplings { convective_W: &conv, contacts: &cond, view_factors: state.vf.as_ref() };
-            let b = network::step(&setup.thermal, &mut tg, &c, dt, cfg.thermal.tolerance, cfg.thermal.max_sweeps)?;
-            state.temperature = tg.temperature_K;
-            state.mass = tg.mass_kg;
-            state.radius = tg.radius_m;
-            state.budget.convective_J += b.convective_J;
-            state.budget.radiative_J += b.radiative_J;
-            state.budget.ablation_J += b.ablation_J;
-            state.budget.mass_ablated_kg += b.mass_lost_kg;
-            state.budget.max_heat_residual = state.budget.max_heat_residual.max(b.max_relative_residual);
-            for i in 0..n {
-                // the ablated vapour leaves at the grain's new temperature
-                state.budget.heat_carried_away_J += cp * (m_before[i] - state.mass[i]) * state.temperature[i];
+            // heat, on its own step (`thermal.step_s`), and at the transient's end
+            heat_pending += dt;
+            if heat_pending >= cfg.thermal.step_s * (1.0 - 1e-9) {
+                heat_step(setup, state, &mut mech, &contacts, load_k.1, heat_pending)?;
+                heat_pending = 0.0;
             }
-            match &mut mech {
-                Mechanics_::Rigid { grains, .. } => {
-                    for i in 0..n {
-                        set_mass(grains, i, state.mass[i]);
-                    }
-                }
-                Mechanics_::Dem(d) => {
-                    for i in 0..n {
-                        set_mass(&mut d.grains, i, state.mass[i]);
-                    }
-                }
-            }
-            state.wall.heat_s += t.elapsed().as_secs_f64();
             // trajectory
             frame.advance(dt);
             state.time_s += dt;
@@ -746,12 +714,69 @@ pub fn run(
                 dem_prev = Some(d.counters);
             }
             if reason.is_some() || temperature_renewal || turned || out_of_domain || ablated || low || budget || settle {
+                if heat_pending > 0.0 {
+                    heat_step(setup, state, &mut mech, &contacts, load_k.1, heat_pending)?;
+                }
                 state.solve_pending = matches!(reason, Some(Renewal::Displacement { .. })) || temperature_renewal || turned;
                 state.in_transient = false;
                 break;
             }
         }
     }
+    Ok(())
+}
+
+/// One backward-Euler heat step of length `dt` with the transient's loads
+/// (convection rescaled by `kq`), the current contacts and the view factors;
+/// the ablated mass leaves the grains (and their inertia in the mechanics).
+fn heat_step(
+    setup: &Setup,
+    state: &mut State,
+    mech: &mut Mechanics_,
+    contacts: &[(u32, u32, f64, f64)],
+    kq: f64,
+    dt: f64,
+) -> Result<()> {
+    let cfg = &setup.cfg;
+    let cp = cfg.material.specific_heat_J_kg_K;
+    let n = state.len();
+            let t = Instant::now();
+    let conv: Vec<f64> = state.flow_heat.iter().map(|q| q * kq).collect();
+    let k_c = cfg.material.conductivity_W_m_K;
+    let cond: Vec<(u32, u32, f64)> = contacts.iter().map(|&(i, j, d, r)| (i, j, contact_conductance(k_c, d, r))).collect();
+    let mut tg = ThermalGrains {
+        temperature_K: std::mem::take(&mut state.temperature),
+        mass_kg: std::mem::take(&mut state.mass),
+        radius_m: std::mem::take(&mut state.radius),
+    };
+    let m_before = tg.mass_kg.clone();
+    let c = Couplings { convective_W: &conv, contacts: &cond, view_factors: state.vf.as_ref() };
+    let b = network::step(&setup.thermal, &mut tg, &c, dt, cfg.thermal.tolerance, cfg.thermal.max_sweeps)?;
+    state.temperature = tg.temperature_K;
+    state.mass = tg.mass_kg;
+    state.radius = tg.radius_m;
+    state.budget.convective_J += b.convective_J;
+    state.budget.radiative_J += b.radiative_J;
+    state.budget.ablation_J += b.ablation_J;
+    state.budget.mass_ablated_kg += b.mass_lost_kg;
+    state.budget.max_heat_residual = state.budget.max_heat_residual.max(b.max_relative_residual);
+    for i in 0..n {
+        // the ablated vapour leaves at the grain's new temperature
+        state.budget.heat_carried_away_J += cp * (m_before[i] - state.mass[i]) * state.temperature[i];
+    }
+    match mech {
+        Mechanics_::Rigid { grains, .. } => {
+            for i in 0..n {
+                set_mass(grains, i, state.mass[i]);
+            }
+        }
+        Mechanics_::Dem(d) => {
+            for i in 0..n {
+                set_mass(&mut d.grains, i, state.mass[i]);
+            }
+        }
+    }
+    state.wall.heat_s += t.elapsed().as_secs_f64();
     Ok(())
 }
 
