@@ -235,8 +235,9 @@ pub struct SolverChoice {
 }
 
 /// Relative change of a sphere's drag by gas collisions, times Kn, in the
-/// near-free-molecular range (measured, docs/validation.md).
-pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.3;
+/// near-free-molecular range: 0.48 ± 0.09 measured with this DSMC at Kn = 10
+/// (s = 19, domain 20 D; docs/validation.md), rounded.
+pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.5;
 
 /// DSMC below `flow.auto_knudsen_threshold`, the collisionless solver above.
 pub fn choose_solver(cfg: &config::Flow, grid: &SphereGrid, fs: &FreeStream) -> SolverChoice {
