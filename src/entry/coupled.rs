@@ -497,14 +497,22 @@ impl State {
     }
 }
 
+/// The rescaling of the solved loads to the free stream of the last renewal:
+/// (forces × ρU², heats × ρU³) relative to the solve's free stream.
+fn load_factors(state: &State) -> (f64, f64) {
+    let (from, to) = (fs_from(state.flow_fs), fs_from(state.load_fs));
+    let kf = to.density() * to.speed_m_s.powi(2) / (from.density() * from.speed_m_s.powi(2));
+    (kf, kf * to.speed_m_s / from.speed_m_s)
+}
+
 fn set_mass(g: &mut DemGrains, i: usize, m: f64) {
     g.mass[i] = m;
     g.inv_mass[i] = 1.0 / m;
     g.inv_inertia[i] = 1.0 / (0.4 * m * g.radius[i] * g.radius[i]);
 }
 
-/// The mechanics of a transient.
-enum Mechanics_ {
+/// What moves the grains during a transient: one rigid body, or the DEM.
+enum Motion {
     Rigid { body: RigidBody, grains: DemGrains },
     Dem(Box<Dem>),
 }
@@ -548,22 +556,18 @@ pub fn run(
         let mut temperature_renewal: bool;
         let mut mech = if rigid {
             let grains = state.dem_grains(rho);
-            Mechanics_::Rigid { body: RigidBody::from_grains(&grains), grains }
+            Motion::Rigid { body: RigidBody::from_grains(&grains), grains }
         } else {
-            Mechanics_::Dem(Box::new(dem))
+            Motion::Dem(Box::new(dem))
         };
         let counts0 = state.counts;
         // DEM counters at the transient's start (totals) and at the last step (quiet test)
         let dem_start = match &mech {
-            Mechanics_::Dem(d) => Some(d.counters),
+            Motion::Dem(d) => Some(d.counters),
             _ => None,
         };
         let mut dem_prev = dem_start;
-        let load_k = {
-            let (from, to) = (fs_from(state.flow_fs), fs_from(state.load_fs));
-            let kf = to.density() * to.speed_m_s.powi(2) / (from.density() * from.speed_m_s.powi(2));
-            (kf, kf * to.speed_m_s / from.speed_m_s)
-        };
+        let load_k = load_factors(state);
         let mut heat_pending = 0.0;
         loop {
             let n = state.len();
@@ -593,7 +597,7 @@ pub fn run(
             // mechanics
             let t = Instant::now();
             match &mut mech {
-                Mechanics_::Rigid { body, grains } => {
+                Motion::Rigid { body, grains } => {
                     let (f, tq) = body.loads(&loads);
                     body.step(f, tq, dt);
                     body.write_grains(grains);
@@ -602,7 +606,7 @@ pub fn run(
                     state.angular_velocity.clone_from(&grains.angular_velocity);
                     state.wall.rigid_s += t.elapsed().as_secs_f64();
                 }
-                Mechanics_::Dem(d) => {
+                Motion::Dem(d) => {
                     d.grains.external_force = loads;
                     d.run(cfg.coupling.dem_steps_per_transient_step)?;
                     state.position.clone_from(&d.grains.position);
@@ -621,7 +625,7 @@ pub fn run(
                     (labels, sizes) = fragments(n, &contacts);
                 }
             }
-            if let Mechanics_::Rigid { .. } = &mech {
+            if let Motion::Rigid { .. } = &mech {
                 state.counts.bonds = contacts.len() as u64;
                 state.counts.yielding = 0;
             }
@@ -638,8 +642,8 @@ pub fn run(
             let (h, fs_now) = setup.free_stream(&frame);
             // history
             let rot = match &mech {
-                Mechanics_::Rigid { body, .. } => body.angular_velocity(),
-                Mechanics_::Dem(d) => {
+                Motion::Rigid { body, .. } => body.angular_velocity(),
+                Motion::Dem(d) => {
                     let idx: Vec<usize> = (0..n).filter(|&i| labels[i] == 0).collect();
                     let sub = d.grains.permuted(&idx);
                     if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() }
@@ -701,7 +705,7 @@ pub fn run(
             let budget = !rigid && cfg.entry.max_dem_time_s.is_some_and(|t| state.dem_time_s >= t);
             // the DEM may hand back to the rigid body once the creep has died down
             let settle = match &mech {
-                Mechanics_::Dem(d) if cfg.coupling.mechanics == Mechanics::Auto && sizes.len() == 1 => {
+                Motion::Dem(d) if cfg.coupling.mechanics == Mechanics::Auto && sizes.len() == 1 => {
                     let c0 = dem_prev.expect("dem counters");
                     let quiet = d.counters.bonds_formed == c0.bonds_formed
                         && d.counters.bonds_broken == c0.bonds_broken
@@ -710,7 +714,7 @@ pub fn run(
                 }
                 _ => false,
             };
-            if let Mechanics_::Dem(d) = &mech {
+            if let Motion::Dem(d) = &mech {
                 dem_prev = Some(d.counters);
             }
             if reason.is_some() || temperature_renewal || turned || out_of_domain || ablated || low || budget || settle {
@@ -732,7 +736,7 @@ pub fn run(
 fn heat_step(
     setup: &Setup,
     state: &mut State,
-    mech: &mut Mechanics_,
+    mech: &mut Motion,
     contacts: &[(u32, u32, f64, f64)],
     kq: f64,
     dt: f64,
@@ -765,12 +769,12 @@ fn heat_step(
         state.budget.heat_carried_away_J += cp * (m_before[i] - state.mass[i]) * state.temperature[i];
     }
     match mech {
-        Mechanics_::Rigid { grains, .. } => {
+        Motion::Rigid { grains, .. } => {
             for i in 0..n {
                 set_mass(grains, i, state.mass[i]);
             }
         }
-        Mechanics_::Dem(d) => {
+        Motion::Dem(d) => {
             for i in 0..n {
                 set_mass(&mut d.grains, i, state.mass[i]);
             }
@@ -903,7 +907,7 @@ fn boundary(
                 let probe_due = !state.rigid || state.time_s - state.last_probe_s >= cfg.coupling.rigid_max_interval_s;
                 if probe_due {
                     let t = Instant::now();
-                    let ok = probe(setup, state, &frame, &fs)?;
+                    let ok = probe(setup, state, &frame)?;
                     state.wall.dem_s += t.elapsed().as_secs_f64();
                     ok
                 } else {
@@ -928,18 +932,14 @@ fn boundary(
 /// a friction cap at the end, no bond formed or broke, and the rms grain speed
 /// relative to the rigid motion at the end is below
 /// `coupling.rigid_creep_speed_m_s`. The state is not changed.
-fn probe(setup: &Setup, state: &mut State, frame: &FollowingFrame, _fs: &FreeStream) -> Result<bool> {
+fn probe(setup: &Setup, state: &mut State, frame: &FollowingFrame) -> Result<bool> {
     let cfg = &setup.cfg;
     let rho = cfg.material.grain_density_kg_m3;
     let mut g = state.dem_grains(rho);
     // start from the rigid motion
     let rb = RigidBody::from_grains(&g);
     rb.write_grains(&mut g);
-    let (kf, _) = {
-        let (from, to) = (fs_from(state.flow_fs), fs_from(state.load_fs));
-        let kf = to.density() * to.speed_m_s.powi(2) / (from.density() * from.speed_m_s.powi(2));
-        (kf, 0.0)
-    };
+    let kf = load_factors(state).0;
     let mut f_tot = [0.0; 3];
     let m: f64 = state.mass.iter().sum();
     for f in &state.flow_force {
