@@ -58,7 +58,7 @@ fn bad_requests_exit_2_and_write_nothing() {
         (&["--sphere-radius-m", "1e-5", "--height-m", "1e5", "--temperature-K", "300"], "drop --temperature-K"),
         (&["--sphere-radius-m", "1e-5", "--height-m", "nan"], "--height-m NaN"),
         (&["--height-m", "1e5"], "aggregate.parquet"),
-        (&["--sphere-radius-m", "1e-5", "--height-m", "1e5", "--set", "flow.solver=\"dsmc\""], "flow.solver"),
+        (&["--sphere-radius-m", "1e-5", "--height-m", "1e5", "--set", "flow.solver=\"navier-stokes\""], "flow.solver"),
     ];
     for (args, needle) in cases {
         let (code, _, err) = flow(&d, args);
