@@ -15,11 +15,20 @@ struct Args {
     /// Never show the progress bar (it is shown only on a terminal anyway).
     #[arg(long)]
     quiet: bool,
+    /// Only draw the coupled stage's plots from the run directory's
+    /// entry_history.parquet and newest snapshot (e.g. of a long run still going).
+    #[arg(long)]
+    plots_only: bool,
 }
 
 fn main() {
     let args = Args::parse();
     let cfg = exit_on_error(args.common.load());
+    if args.plots_only {
+        let rows = exit_on_error(dustball::entry::output::plots_only(&cfg, &args.common.run_dir));
+        println!("{}", serde_json::json!({ "plots_from_history_rows": rows }));
+        return;
+    }
     let opts = dustball::entry::RunOptions { resume: args.resume, progress: !args.quiet && std::io::stderr().is_terminal() };
     let summary = exit_on_error(dustball::entry::run_with(&cfg, &args.common.run_dir, opts));
     println!("{}", serde_json::to_string_pretty(&summary).expect("json"));

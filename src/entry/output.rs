@@ -401,3 +401,82 @@ pub fn number_density(path: &Path, centres: &[[f64; 3]], bins: u32) -> Result<()
     }
     img.write_png(path)
 }
+
+/// Reads `entry_history.parquet` back (ours: the columns of `ENTRY_HISTORY`).
+pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
+    let t = crate::io::read_table(path, &ENTRY_HISTORY)?;
+    let f = |c: &str| t.f64(c).to_vec();
+    let u = |c: &str| t.u32(c).to_vec();
+    let rigid = match t.columns.get("rigid") {
+        Some(ColumnData::Bool(v)) => v.clone(),
+        _ => return Err(Error::input(path, "column `rigid` must be boolean")),
+    };
+    let (time, h, v, rho, x, y, z, dec, por) =
+        (f("time_s"), f("height_m"), f("speed_m_s"), f("density_kg_m3"), f("x_m"), f("y_m"), f("z_m"), f("deceleration_m_s2"), f("porosity"));
+    let (bonds, formed, broken, sup, yielding, largest, frags, inside) = (
+        u("bonds"),
+        u("bonds_formed"),
+        u("bonds_broken"),
+        u("supercritical_collisions"),
+        u("yielding_contacts"),
+        u("largest_fragment_grains"),
+        u("fragments"),
+        u("grains_in_domain"),
+    );
+    let (rot, tmin, tmean, tmax, lost) =
+        (f("rotation_frequency_Hz"), f("temperature_min_K"), f("temperature_mean_K"), f("temperature_max_K"), f("mass_lost_kg"));
+    let (sol, resc, vfs) = (u("flow_solutions"), u("flow_rescalings"), u("view_factor_solutions"));
+    let (wf, wv, wd, wr, wh, wt) = (f("wall_flow_s"), f("wall_view_factors_s"), f("wall_dem_s"), f("wall_rigid_s"), f("wall_heat_s"), f("wall_total_s"));
+    Ok((0..t.rows)
+        .map(|i| HistoryRow {
+            time_s: time[i],
+            height_m: h[i],
+            speed_m_s: v[i],
+            density_kg_m3: rho[i],
+            centre_m: [x[i], y[i], z[i]],
+            deceleration_m_s2: dec[i],
+            porosity: por[i],
+            bonds: bonds[i],
+            bonds_formed: formed[i],
+            bonds_broken: broken[i],
+            supercritical_collisions: sup[i],
+            yielding_contacts: yielding[i],
+            largest_fragment_grains: largest[i],
+            fragments: frags[i],
+            grains_in_domain: inside[i],
+            rotation_frequency_Hz: rot[i],
+            temperature_min_K: tmin[i],
+            temperature_mean_K: tmean[i],
+            temperature_max_K: tmax[i],
+            mass_lost_kg: lost[i],
+            rigid: rigid[i],
+            flow_solutions: sol[i],
+            flow_rescalings: resc[i],
+            view_factor_solutions: vfs[i],
+            wall: super::coupled::WallTimes { flow_s: wf[i], view_factors_s: wv[i], dem_s: wd[i], rigid_s: wr[i], heat_s: wh[i], total_s: wt[i] },
+        })
+        .collect())
+}
+
+/// Draws the coupled stage's plots from the files of a run directory, while
+/// the run goes on or after it was stopped: `entry_history.parquet` (as of the
+/// last checkpoint) and the newest snapshot.
+pub fn plots_only(cfg: &Config, run_dir: &Path) -> Result<usize> {
+    let history = read_history(&run_dir.join(ENTRY_HISTORY.file))?;
+    let mut snaps: Vec<PathBuf> = std::fs::read_dir(run_dir.join("snapshots"))
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "parquet")).collect())
+        .unwrap_or_default();
+    snaps.sort();
+    let last = match snaps.last() {
+        Some(p) => {
+            let t = crate::io::read_table(p, &SNAPSHOT)?;
+            let pos = (0..t.rows).map(|i| [t.f64("x_m")[i], t.f64("y_m")[i], t.f64("z_m")[i]]).collect();
+            Some((pos, t.f64("radius_m").to_vec(), t.f64("temperature_K").to_vec(), t.u32("fragment_id").to_vec()))
+        }
+        None => None,
+    };
+    let mut s = State::from_grains(cfg, &[], &[], &[], &[]);
+    s.history = history;
+    plots(run_dir, cfg, &s, last.as_ref())?;
+    Ok(s.history.len())
+}
