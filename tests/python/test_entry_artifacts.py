@@ -68,3 +68,16 @@ def test_entry_plots_exist(small_run):
                  "temperature_cut", "grain_density"]:
         png = small_run / f"{name}.png"
         assert png.exists() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+
+
+def test_plots_only_redraws_from_the_history(small_run, tmp_path):
+    import json
+    import shutil
+    from conftest import ROOT, stage
+    run = tmp_path / "run"
+    shutil.copytree(small_run, run)
+    (run / "rotation_vs_height.png").unlink()
+    r = stage("dustball-entry", "--config", ROOT / "pipeline.toml", "--scene", "small", "--run-dir", run, "--plots-only")
+    rows = json.loads(r.stdout)["plots_from_history_rows"]
+    assert rows == len(pd.read_parquet(run / "entry_history.parquet"))
+    assert (run / "rotation_vs_height.png").read_bytes()[:4] == b"\x89PNG"
