@@ -720,6 +720,15 @@ pub fn run(
             if reason.is_some() || temperature_renewal || turned || out_of_domain || ablated || low || budget || settle {
                 if heat_pending > 0.0 {
                     heat_step(setup, state, &mut mech, &contacts, load_k.1, heat_pending)?;
+                    // the last row is the state at its time: with the heat of the whole interval
+                    let mtot: f64 = state.mass.iter().sum();
+                    let t_mean = state.mass.iter().zip(&state.temperature).map(|(m, t)| m * t).sum::<f64>() / mtot;
+                    if let Some(row) = state.history.last_mut() {
+                        row.temperature_min_K = state.temperature.iter().cloned().fold(f64::INFINITY, f64::min);
+                        row.temperature_mean_K = t_mean;
+                        row.temperature_max_K = state.temperature.iter().cloned().fold(0.0, f64::max);
+                        row.mass_lost_kg = state.budget.mass_ablated_kg;
+                    }
                 }
                 state.solve_pending = matches!(reason, Some(Renewal::Displacement { .. })) || temperature_renewal || turned;
                 state.in_transient = false;

@@ -29,7 +29,7 @@ def test_loads_in_polars_with_dtypes(small_run):
     assert df.schema["bonds"] == pl.UInt32
     for c in ["x_m", "y_m", "z_m", "radius_m", "mass_kg"]:
         assert df.schema[c] == pl.Float64
-    assert df.height > 1000
+    assert df.height > 300  # the default scene: ~400 grains
 
 
 def test_provenance_metadata(small_run):
@@ -39,7 +39,7 @@ def test_provenance_metadata(small_run):
     assert md["dustball.seed"] == "1"
     assert json.loads(md["dustball.inputs"]) == {}
     cfg = tomllib.loads(md["dustball.config_toml"])
-    assert cfg["aggregate"]["mass_kg"] == 1.35e-6  # the scene's override
+    assert cfg["aggregate"]["mass_kg"] == 1.5e-7  # the scene's override
     assert cfg["material"]["grain_density_kg_m3"] == 3000.0
     assert hashlib.sha256(md["dustball.config_toml"].encode()).hexdigest() == md["dustball.config_hash"]
     field = pq.read_schema(small_run / "aggregate.parquet").field("radius_m")
@@ -62,9 +62,9 @@ def test_porosity_by_an_independent_hull(small_run):
     hull = spatial.ConvexHull(pts)
     solid = (4 / 3 * np.pi * r ** 3).sum()
     porosity = 1 - solid / hull.volume
-    assert abs(porosity - 0.90) < 0.005, porosity
+    assert abs(porosity - 0.90) < 0.012, porosity  # the scene's tolerance 0.01 plus the hull's sampling
     # and the mass: within one grain mass of the scene's target
-    assert abs(df.mass_kg.sum() - 1.35e-6) <= 5.5e-10
+    assert abs(df.mass_kg.sum() - 1.5e-7) <= 5.5e-10
 
 
 def test_grain_masses_follow_eq7(small_run):

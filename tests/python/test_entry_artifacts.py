@@ -33,8 +33,9 @@ def test_history_loads_and_is_physical(small_run):
     assert (np.diff(df["time_s"]) > 0).all()
     assert (np.diff(df["height_m"]) < 0).all()
     assert (np.diff(df["mass_lost_kg"]) >= 0).all()
-    assert (df["temperature_min_K"] <= df["temperature_mean_K"]).all()
-    assert (df["temperature_mean_K"] <= df["temperature_max_K"]).all()
+    # (a mass-weighted mean of equal temperatures may differ from them in the last bit)
+    assert (df["temperature_min_K"] <= df["temperature_mean_K"] * (1 + 1e-12)).all()
+    assert (df["temperature_mean_K"] <= df["temperature_max_K"] * (1 + 1e-12)).all()
     assert (np.diff(df["grains_in_domain"].astype(int)) <= 0).all()
     # the wall times are cumulative
     for c in [c for c in df.columns if c.startswith("wall_")]:
