@@ -19,7 +19,7 @@
 //! `flow.batches` equal batches, each with its own random stream (seed,
 //! batch), so the result is the same whatever the thread count.
 
-use super::maxwell::{diffuse_velocity, flux_factor, inflow_normal_speed, normal_pair, rotational_energy};
+use super::maxwell::{diffuse_reemission, flux_factor, inflow_normal_speed, normal_pair, rotational_energy};
 use super::{FlowSolution, FreeStream};
 use crate::config;
 use crate::constants::BOLTZMANN;
@@ -135,19 +135,12 @@ impl FreeMolecular {
                     let q = [p[0] - cg[0], p[1] - cg[1], p[2] - cg[2]];
                     let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
                     let nrm = [q[0] / ql, q[1] / ql, q[2] / ql];
-                    let sw = sigma_wall[g];
-                    let v_out = diffuse_velocity(nrm, sw, &mut rng);
-                    let e_rot_out = rotational_energy(sw * sw, &mut rng);
-                    // tally: what came in, minus the expectation of what the
-                    // wall re-emits (√(π/2) σ_w along the normal, 3kT_w/m of
-                    // energy): unbiased, and less noisy than the sample
-                    let e_in = 0.5 * speed * speed + e_rot;
-                    let vn_mean = (0.5 * PI).sqrt() * sw;
+                    // tally: what came in, minus the expectation of what the wall re-emits
+                    let (tally, v_out, e_rot_out) = diffuse_reemission(v, e_rot, nrm, sigma_wall[g], &mut rng);
                     let acc = &mut sums[g];
-                    acc[0] += v[0] - vn_mean * nrm[0];
-                    acc[1] += v[1] - vn_mean * nrm[1];
-                    acc[2] += v[2] - vn_mean * nrm[2];
-                    acc[3] += e_in - 3.0 * sw * sw;
+                    for q in 0..4 {
+                        acc[q] += tally[q];
+                    }
                     hits[g] += 1;
                     interactions += 1;
                     o = [cg[0] + nrm[0] * rg, cg[1] + nrm[1] * rg, cg[2] + nrm[2] * rg];

@@ -124,3 +124,24 @@ pub fn uniform_direction<R: Rng + ?Sized>(rng: &mut R) -> [f64; 3] {
 pub fn rotational_energy<R: Rng + ?Sized>(k_t: f64, rng: &mut R) -> f64 {
     -k_t * open_uniform(rng).ln()
 }
+
+/// A molecule meeting a diffuse, fully accommodating wall (thermal speed
+/// σ_w = √(kT_w/m), outward normal n): the tally of what it gives the wall
+/// per unit molecular mass — its momentum and energy (translation plus
+/// rotation e_rot, J/kg) minus the expectation of the re-emission (√(π/2) σ_w
+/// along n, 3kT_w/m of energy) — and the re-emitted velocity and rotational
+/// energy, sampled. The tally's mean equals that of the sample, with less
+/// noise. Shared by the free-molecular and the DSMC solver.
+pub fn diffuse_reemission<R: Rng + ?Sized>(v: [f64; 3], e_rot_per_kg: f64, n: [f64; 3], sigma_wall: f64, rng: &mut R) -> ([f64; 4], [f64; 3], f64) {
+    let speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let vn_mean = (0.5 * PI).sqrt() * sigma_wall;
+    let tally = [
+        v[0] - vn_mean * n[0],
+        v[1] - vn_mean * n[1],
+        v[2] - vn_mean * n[2],
+        0.5 * speed2 + e_rot_per_kg - 3.0 * sigma_wall * sigma_wall,
+    ];
+    let v_out = diffuse_velocity(n, sigma_wall, rng);
+    let e_out = rotational_energy(sigma_wall * sigma_wall, rng);
+    (tally, v_out, e_out)
+}

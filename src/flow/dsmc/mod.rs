@@ -24,7 +24,7 @@
 
 pub mod collision;
 
-use super::maxwell::{diffuse_velocity, flux_factor, inflow_normal_speed, normal_pair, rotational_energy};
+use super::maxwell::{diffuse_reemission, flux_factor, inflow_normal_speed, normal_pair, rotational_energy};
 use super::{FlowSolution, FreeStream};
 use crate::config;
 use crate::constants::BOLTZMANN;
@@ -230,13 +230,12 @@ impl Dsmc {
                         let q = [p.x[0] + hit.t * d[0] - cg[0], p.x[1] + hit.t * d[1] - cg[1], p.x[2] + hit.t * d[2] - cg[2]];
                         let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
                         let nrm = [q[0] / ql, q[1] / ql, q[2] / ql];
-                        let sw = sigma_wall[g];
-                        let vn_mean = (0.5 * PI).sqrt() * sw;
-                        let e_in = 0.5 * speed * speed + p.m.rotational_energy_J / sp.mass_kg;
-                        events.push((hit.sphere, [v[0] - vn_mean * nrm[0], v[1] - vn_mean * nrm[1], v[2] - vn_mean * nrm[2], e_in - 3.0 * sw * sw]));
+                        let (tally, v_out, e_out) =
+                            diffuse_reemission(v, p.m.rotational_energy_J / sp.mass_kg, nrm, sigma_wall[g], rng);
+                        events.push((hit.sphere, tally));
                         p.x = [cg[0] + nrm[0] * rg, cg[1] + nrm[1] * rg, cg[2] + nrm[2] * rg];
-                        p.m.velocity = diffuse_velocity(nrm, sw, rng);
-                        p.m.rotational_energy_J = sp.mass_kg * rotational_energy(sw * sw, rng);
+                        p.m.velocity = v_out;
+                        p.m.rotational_energy_J = sp.mass_kg * e_out;
                         t -= hit.t / speed;
                         skip = hit.sphere;
                     }
