@@ -23,7 +23,7 @@ use super::maxwell::{diffuse_reemission, flux_factor, inflow_normal_speed, norma
 use super::{FlowSolution, FreeStream};
 use crate::config;
 use crate::constants::BOLTZMANN;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::grid::{SphereGrid, NO_SPHERE};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -155,63 +155,23 @@ impl FreeMolecular {
 
         // weight: real molecules per second per simulated molecule, times m
         let w = total_rate / molecules as f64 * m;
-        let bf = batches as f64;
-        let mut sol = FlowSolution {
-            solver: config::FlowSolver::FreeMolecular,
-            free_stream: *fs,
-            force_N: vec![[0.0; 3]; n],
-            force_err_N: vec![[0.0; 3]; n],
-            heat_W: vec![0.0; n],
-            heat_err_W: vec![0.0; n],
-            hits: vec![0; n],
-            total_force_N: [0.0; 3],
-            total_force_err_N: [0.0; 3],
-            total_heat_W: 0.0,
-            total_heat_err_W: 0.0,
-            molecules,
-            interactions: results.iter().map(|b| b.interactions).sum(),
-            trapped: results.iter().map(|b| b.trapped).sum(),
-            wall_time_s: 0.0,
-        };
-        let mut totals_b = vec![[0.0f64; 4]; batches as usize];
-        for (bi, b) in results.iter().enumerate() {
+        let mut hits = vec![0u64; n];
+        for b in &results {
             for g in 0..n {
-                let a = b.sums[g];
-                for k in 0..3 {
-                    sol.force_N[g][k] += w * a[k];
-                    totals_b[bi][k] += w * a[k];
-                }
-                sol.heat_W[g] += w * a[3];
-                totals_b[bi][3] += w * a[3];
-                sol.hits[g] += b.hits[g] as u64;
+                hits[g] += b.hits[g] as u64;
             }
         }
-        // batch-means standard errors: estimate_b = B × batch sum
-        let err = |total: f64, per_batch: &mut dyn Iterator<Item = f64>| -> f64 {
-            let var: f64 = per_batch.map(|x| (bf * x - total).powi(2)).sum::<f64>() / (bf * (bf - 1.0));
-            var.sqrt()
-        };
-        for g in 0..n {
-            for k in 0..3 {
-                let tot = sol.force_N[g][k];
-                sol.force_err_N[g][k] = err(tot, &mut results.iter().map(|b| w * b.sums[g][k]));
-            }
-            let tot = sol.heat_W[g];
-            sol.heat_err_W[g] = err(tot, &mut results.iter().map(|b| w * b.sums[g][3]));
-        }
-        for k in 0..3 {
-            sol.total_force_N[k] = totals_b.iter().map(|t| t[k]).sum();
-            sol.total_force_err_N[k] = err(sol.total_force_N[k], &mut totals_b.iter().map(|t| t[k]));
-        }
-        sol.total_heat_W = totals_b.iter().map(|t| t[3]).sum();
-        sol.total_heat_err_W = err(sol.total_heat_W, &mut totals_b.iter().map(|t| t[3]));
-        let bad = sol.force_N.iter().flatten().chain(&sol.heat_W).any(|v| !v.is_finite());
-        if bad {
-            return Err(Error::Numerical(format!(
-                "free-molecular flow gave a non-finite load (free stream {:?})",
-                fs
-            )));
-        }
+        let tallies: Vec<&[[f64; 4]]> = results.iter().map(|b| b.sums.as_slice()).collect();
+        let mut sol = super::from_batch_tallies(
+            config::FlowSolver::FreeMolecular,
+            fs,
+            &tallies,
+            w,
+            hits,
+            molecules,
+            results.iter().map(|b| b.interactions).sum(),
+            results.iter().map(|b| b.trapped).sum(),
+        )?;
         sol.wall_time_s = start.elapsed().as_secs_f64();
         Ok(sol)
     }

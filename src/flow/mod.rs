@@ -170,6 +170,72 @@ impl FlowSolution {
     }
 }
 
+/// A solution from per-batch tallies: `batches[b][g]` = grain g's Σ Δv (3)
+/// and Σ ΔE/m of batch b, `weight` turning a tally into N and W. Loads are the
+/// sums over batches; the standard errors are batch means (estimate_b = B ×
+/// batch b). Refuses a non-finite load. Shared by the Monte Carlo solvers.
+#[allow(clippy::too_many_arguments)]
+pub fn from_batch_tallies(
+    solver: config::FlowSolver,
+    fs: &FreeStream,
+    batches: &[&[[f64; 4]]],
+    weight: f64,
+    hits: Vec<u64>,
+    molecules: u64,
+    interactions: u64,
+    trapped: u64,
+) -> Result<FlowSolution> {
+    let n = hits.len();
+    let bf = batches.len() as f64;
+    let mut sol = FlowSolution {
+        solver,
+        free_stream: *fs,
+        force_N: vec![[0.0; 3]; n],
+        force_err_N: vec![[0.0; 3]; n],
+        heat_W: vec![0.0; n],
+        heat_err_W: vec![0.0; n],
+        hits,
+        total_force_N: [0.0; 3],
+        total_force_err_N: [0.0; 3],
+        total_heat_W: 0.0,
+        total_heat_err_W: 0.0,
+        molecules,
+        interactions,
+        trapped,
+        wall_time_s: 0.0,
+    };
+    let mut totals = vec![[0.0f64; 4]; batches.len()];
+    for (b, sums) in batches.iter().enumerate() {
+        for g in 0..n {
+            for q in 0..3 {
+                sol.force_N[g][q] += weight * sums[g][q];
+                totals[b][q] += weight * sums[g][q];
+            }
+            sol.heat_W[g] += weight * sums[g][3];
+            totals[b][3] += weight * sums[g][3];
+        }
+    }
+    let err = |total: f64, per_batch: &mut dyn Iterator<Item = f64>| -> f64 {
+        (per_batch.map(|x| (bf * x - total).powi(2)).sum::<f64>() / (bf * (bf - 1.0))).sqrt()
+    };
+    for g in 0..n {
+        for q in 0..3 {
+            sol.force_err_N[g][q] = err(sol.force_N[g][q], &mut batches.iter().map(|s| weight * s[g][q]));
+        }
+        sol.heat_err_W[g] = err(sol.heat_W[g], &mut batches.iter().map(|s| weight * s[g][3]));
+    }
+    for q in 0..3 {
+        sol.total_force_N[q] = totals.iter().map(|t| t[q]).sum();
+        sol.total_force_err_N[q] = err(sol.total_force_N[q], &mut totals.iter().map(|t| t[q]));
+    }
+    sol.total_heat_W = totals.iter().map(|t| t[3]).sum();
+    sol.total_heat_err_W = err(sol.total_heat_W, &mut totals.iter().map(|t| t[3]));
+    if sol.force_N.iter().flatten().chain(&sol.heat_W).any(|v| !v.is_finite()) {
+        return Err(Error::Numerical(format!("{} flow gave a non-finite load (free stream {fs:?})", solver.name())));
+    }
+    Ok(sol)
+}
+
 /// Solves the flow with the model of `flow.solver`.
 pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
     fs.validate()?;

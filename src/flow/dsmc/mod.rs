@@ -449,53 +449,9 @@ impl Dsmc {
         // loads: Σ Δv m F_N / t_sample
         let t_sample = sample_steps as f64 * dt;
         let w = weight * sp.mass_kg / t_sample;
-        let bf = batches as f64;
-        let mut sol = FlowSolution {
-            solver: config::FlowSolver::Dsmc,
-            free_stream: *fs,
-            force_N: vec![[0.0; 3]; n_grains],
-            force_err_N: vec![[0.0; 3]; n_grains],
-            heat_W: vec![0.0; n_grains],
-            heat_err_W: vec![0.0; n_grains],
-            hits: hits.clone(),
-            total_force_N: [0.0; 3],
-            total_force_err_N: [0.0; 3],
-            total_heat_W: 0.0,
-            total_heat_err_W: 0.0,
-            molecules: stats.molecule_moves,
-            interactions: hits.iter().sum(),
-            trapped: 0,
-            wall_time_s: 0.0,
-        };
-        let err = |tot: f64, per: &mut dyn Iterator<Item = f64>| -> f64 {
-            (per.map(|x| (bf * x - tot).powi(2)).sum::<f64>() / (bf * (bf - 1.0))).sqrt()
-        };
-        let mut totals = vec![[0.0f64; 4]; batches];
-        for (b, s) in sums.iter().enumerate() {
-            for g in 0..n_grains {
-                for q in 0..3 {
-                    sol.force_N[g][q] += w * s[g][q];
-                    totals[b][q] += w * s[g][q];
-                }
-                sol.heat_W[g] += w * s[g][3];
-                totals[b][3] += w * s[g][3];
-            }
-        }
-        for g in 0..n_grains {
-            for q in 0..3 {
-                sol.force_err_N[g][q] = err(sol.force_N[g][q], &mut sums.iter().map(|s| w * s[g][q]));
-            }
-            sol.heat_err_W[g] = err(sol.heat_W[g], &mut sums.iter().map(|s| w * s[g][3]));
-        }
-        for q in 0..3 {
-            sol.total_force_N[q] = totals.iter().map(|t| t[q]).sum();
-            sol.total_force_err_N[q] = err(sol.total_force_N[q], &mut totals.iter().map(|t| t[q]));
-        }
-        sol.total_heat_W = totals.iter().map(|t| t[3]).sum();
-        sol.total_heat_err_W = err(sol.total_heat_W, &mut totals.iter().map(|t| t[3]));
-        if sol.force_N.iter().flatten().chain(&sol.heat_W).any(|v| !v.is_finite()) {
-            return Err(Error::Numerical(format!("DSMC gave a non-finite load (free stream {fs:?})")));
-        }
+        let tallies: Vec<&[[f64; 4]]> = sums.iter().map(|v| v.as_slice()).collect();
+        let interactions = hits.iter().sum();
+        let mut sol = super::from_batch_tallies(config::FlowSolver::Dsmc, fs, &tallies, w, hits, stats.molecule_moves, interactions, 0)?;
         stats.wall_time_s = start.elapsed().as_secs_f64();
         sol.wall_time_s = stats.wall_time_s;
         Ok((sol, stats))
