@@ -497,6 +497,15 @@ impl State {
     }
 }
 
+/// Coldest, mass-weighted mean and hottest grain temperature (K).
+fn temperature_stats(state: &State) -> (f64, f64, f64) {
+    let mtot: f64 = state.mass.iter().sum();
+    let mean = state.mass.iter().zip(&state.temperature).map(|(m, t)| m * t).sum::<f64>() / mtot;
+    let lo = state.temperature.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = state.temperature.iter().cloned().fold(0.0, f64::max);
+    (lo, mean, hi)
+}
+
 /// The rescaling of the solved loads to the free stream of the last renewal:
 /// (forces × ρU², heats × ρU³) relative to the solve's free stream.
 fn load_factors(state: &State) -> (f64, f64) {
@@ -651,8 +660,7 @@ pub fn run(
             };
             let omega = (rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]).sqrt();
             state.rotation_since_solution_rad += omega * dt;
-            let mtot: f64 = state.mass.iter().sum();
-            let t_mean = state.mass.iter().zip(&state.temperature).map(|(m, t)| m * t).sum::<f64>() / mtot;
+            let (t_min, t_mean, t_max) = temperature_stats(state);
             let a_aero = [f_earth[0] / m_largest, f_earth[1] / m_largest, f_earth[2] / m_largest];
             let v = frame.velocity_m_s;
             let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -674,9 +682,9 @@ pub fn run(
                 fragments: sizes.len() as u32,
                 grains_in_domain: n as u32,
                 rotation_frequency_Hz: (rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]).sqrt() / (2.0 * PI),
-                temperature_min_K: state.temperature.iter().cloned().fold(f64::INFINITY, f64::min),
+                temperature_min_K: t_min,
                 temperature_mean_K: t_mean,
-                temperature_max_K: state.temperature.iter().cloned().fold(0.0, f64::max),
+                temperature_max_K: t_max,
                 mass_lost_kg: state.budget.mass_ablated_kg,
                 rigid,
                 flow_solutions: state.counts.flow_solutions as u32,
@@ -721,12 +729,9 @@ pub fn run(
                 if heat_pending > 0.0 {
                     heat_step(setup, state, &mut mech, &contacts, load_k.1, heat_pending)?;
                     // the last row is the state at its time: with the heat of the whole interval
-                    let mtot: f64 = state.mass.iter().sum();
-                    let t_mean = state.mass.iter().zip(&state.temperature).map(|(m, t)| m * t).sum::<f64>() / mtot;
+                    let (lo, mean, hi) = temperature_stats(state);
                     if let Some(row) = state.history.last_mut() {
-                        row.temperature_min_K = state.temperature.iter().cloned().fold(f64::INFINITY, f64::min);
-                        row.temperature_mean_K = t_mean;
-                        row.temperature_max_K = state.temperature.iter().cloned().fold(0.0, f64::max);
+                        (row.temperature_min_K, row.temperature_mean_K, row.temperature_max_K) = (lo, mean, hi);
                         row.mass_lost_kg = state.budget.mass_ablated_kg;
                     }
                 }
