@@ -140,9 +140,9 @@ enum What {
     DsmcSphere {
         #[arg(long, value_delimiter = ',', default_value = "100,30,10")]
         knudsen: Vec<f64>,
-        /// Domain edge in sphere diameters.
-        #[arg(long, default_value_t = 20.0)]
-        domain_diameters: f64,
+        /// Domain edge in sphere diameters: one value, or one per Knudsen number.
+        #[arg(long, value_delimiter = ',', default_value = "20")]
+        domain_diameters: Vec<f64>,
         #[arg(long, default_value_t = 200_000)]
         molecules: u64,
         #[arg(long, default_value_t = 40.0)]
@@ -228,7 +228,11 @@ fn main() {
         What::Dem { steps, repeat } => dem_bench(&cfg, steps, repeat),
         What::Coupling { factors } => coupling_bench(&cfg, &args.common.run_dir, &factors),
         What::DsmcSphere { knudsen, domain_diameters, molecules, sample_flow_times } => {
-            dsmc_sphere_bench(&cfg, &knudsen, domain_diameters, molecules, sample_flow_times)
+            if domain_diameters.len() != 1 && domain_diameters.len() != knudsen.len() {
+                eprintln!("error: --domain-diameters takes one value or one per --knudsen value ({} given for {})", domain_diameters.len(), knudsen.len());
+                std::process::exit(2);
+            }
+            dsmc_sphere_bench(&cfg, &knudsen, &domain_diameters, molecules, sample_flow_times)
         }
         What::Flow { height_m, molecules, reference } => flow_bench(&cfg, height_m, &molecules, reference),
         What::ViewFactors { rays } => view_factor_bench(&cfg, &rays),
@@ -763,7 +767,7 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
     }
 }
 
-fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: f64, molecules: u64, sample_flow_times: f64) {
+fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: &[f64], molecules: u64, sample_flow_times: f64) {
     use dustball::flow::dsmc::{collision::Vhs, Dsmc};
     use dustball::flow::free_molecular::FreeMolecular;
     use dustball::flow::FreeStream;
@@ -773,9 +777,11 @@ fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: 
     let sp = Vhs::n2();
     let (t_inf, u, t_w) = (300.0, 8000.0, 300.0);
     let threads = rayon::current_num_threads() as f64;
-    println!("| Kn | C_D DSMC | C_D free-molecular | ΔC_D / C_D | Kn × ΔC_D/C_D | C_H DSMC | C_H free-mol. | ΔC_H / C_H | DSMC wall (s) | FM wall (s) | steady | moves / s / core | collisions / s / core |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for &kn in knudsen {
+    use dustball::flow::analytic::sphere_drag_coefficient_loth2008;
+    println!("| Kn | domain (D) | Re∞ | C_D DSMC | C_D free-molecular | ΔC_D / C_D | C_D Loth (2008) | DSMC / Loth − 1 | C_H DSMC | C_H free-mol. | ΔC_H / C_H | DSMC wall (s) | FM wall (s) | steady | steps × dt | molecules / free stream | moves / s / core | collisions / s / core |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (i, &kn) in knudsen.iter().enumerate() {
+        let domain_diameters = domain_diameters[i.min(domain_diameters.len() - 1)];
         let lambda = kn * 2.0 * r;
         let n_inf = sp.mean_free_path(1.0, t_inf) / lambda; // λ ∝ 1/n
         let fs = FreeStream::n2(u, n_inf, t_inf);
@@ -795,16 +801,25 @@ fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: 
         let (ech, echf) = (d.total_heat_err_W / e, fm.total_heat_err_W / e);
         let dd = cd / cdf - 1.0;
         let edd = (ecd * ecd + ecdf * ecdf).sqrt() / cdf;
+        // the published model at the same Mach and Reynolds numbers (VHS viscosity)
+        let gamma = 1.4;
+        let mach = u / (gamma * dustball::constants::BOLTZMANN * t_inf / sp.mass_kg).sqrt();
+        let re = fs.density() * u * 2.0 * r / sp.viscosity(t_inf);
+        let cd_loth = sphere_drag_coefficient_loth2008(mach, re, t_w / t_inf, gamma);
+        let free_stream_molecules = (c.domain_size_m.powi(3) - 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)) * n_inf / st.weight;
         println!(
-            "| {kn} | {cd:.4} ± {ecd:.4} | {cdf:.4} ± {ecdf:.4} | {:+.2} ± {:.2} % | {:+.3} | {ch:.4} ± {ech:.4} | {chf:.4} ± {echf:.4} | {:+.2} % | {:.1} | {:.2} | {} ({:.3}) | {:.2e} | {:.2e} |",
+            "| {kn} | {domain_diameters} | {re:.3} | {cd:.4} ± {ecd:.4} | {cdf:.4} ± {ecdf:.4} | {:+.2} ± {:.2} % | {cd_loth:.4} | {:+.1} % | {ch:.4} ± {ech:.4} | {chf:.4} ± {echf:.4} | {:+.2} % | {:.1} | {:.2} | {} ({:.3}) | {} × {:.2e} s | {:.2} | {:.2e} | {:.2e} |",
             100.0 * dd,
             100.0 * edd,
-            kn * dd,
+            100.0 * (cd / cd_loth - 1.0),
             100.0 * (ch / chf - 1.0),
             st.wall_time_s,
             fm.wall_time_s,
             st.steady,
             st.transient_settling,
+            st.steps,
+            st.time_step_s,
+            st.mean_molecules / free_stream_molecules,
             st.molecule_moves as f64 / st.wall_time_s / threads,
             st.collisions as f64 / st.wall_time_s / threads
         );

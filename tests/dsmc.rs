@@ -215,3 +215,25 @@ fn dsmc_agrees_with_the_free_molecular_solver_at_a_large_knudsen_number() {
     // and the DSMC error is small enough for the test to mean something
     assert!(d.total_force_err_N[0] < 0.02 * d.total_force_N[0]);
 }
+
+/// `flow.solver = "auto"`: DSMC below the threshold Knudsen number, the
+/// collisionless solver above it, with the estimated error 0.25/Kn.
+#[test]
+fn auto_chooses_by_the_knudsen_number_of_the_meteoroid() {
+    use dustball::config::FlowSolver;
+    use dustball::flow::{choose_solver, FreeStream, COLLISION_DRAG_COEFFICIENT};
+    use dustball::geometry::grid::SphereGrid;
+    let sp = Vhs::n2();
+    let cfg = dustball::config::Config::default().flow;
+    assert_eq!(cfg.auto_knudsen_threshold, 10.0);
+    // two touching spheres: largest extent 4 mm
+    let grid = SphereGrid::new(&[[0.0; 3], [2e-3, 0.0, 0.0]], &[1e-3, 1e-3]);
+    for kn in [3.0, 9.0, 11.0, 300.0] {
+        let n = sp.mean_free_path(1.0, 200.0) / (kn * 4e-3);
+        let fs = FreeStream::n2(20e3, n, 200.0);
+        let c = choose_solver(&cfg, &grid, &fs);
+        assert!((c.knudsen_number / kn - 1.0).abs() < 1e-6, "{} vs {kn}", c.knudsen_number);
+        assert_eq!(c.solver, if kn < 10.0 { FlowSolver::Dsmc } else { FlowSolver::FreeMolecular }, "Kn {kn}");
+        assert!((c.estimated_collision_error * kn / COLLISION_DRAG_COEFFICIENT - 1.0).abs() < 1e-6);
+    }
+}

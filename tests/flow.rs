@@ -329,3 +329,33 @@ fn projected_area_of_spheres() {
     assert!((a / (PI * r * r) - 1.0).abs() < 1e-3, "{a}");
 }
 
+
+#[test]
+fn loth_2008_sphere_drag_has_its_limits_and_the_nexus() {
+    use dustball::flow::analytic::sphere_drag_coefficient_loth2008 as loth;
+    let gamma = 1.4;
+    // free-molecular limit: Re → 0 is Bird's closed form, up to the weight
+    // 1/(1 + M⁴) of the Cunningham branch (1e-3 at M = 5)
+    for (m, tr) in [(22.7, 1.0), (10.0, 0.5), (5.0, 2.0)] {
+        let s = m * (0.5f64 * gamma).sqrt();
+        let fm = sphere_drag_coefficient_closed_form(s, tr);
+        let cd = loth(m, 1e-10, tr, gamma);
+        assert!((cd / fm - 1.0).abs() < 2.0 / m.powi(4), "M {m}: {cd} vs free-molecular {fm}");
+    }
+    // the nexus: both branches meet near C_D = 1.63 at Re = 45 at hypersonic Mach
+    for m in [8.0, 22.7] {
+        let below = loth(m, 45.0, 1.0, gamma);
+        let above = loth(m, 45.0 * (1.0 + 1e-9), 1.0, gamma);
+        assert!((below - 1.63).abs() < 1e-3, "M {m}: rarefied branch {below}");
+        assert!((above - 1.63).abs() < 0.02, "M {m}: compression branch {above}");
+    }
+    // hypersonic continuum: 0.42 C_M → 0.86, and C_D falls monotonically with Re
+    assert!((loth(22.7, 1e12, 1.0, gamma) - 0.42 * 2.044).abs() < 1e-3);
+    let mut last = f64::INFINITY;
+    for k in 0..60 {
+        let re = 10f64.powf(-2.0 + 0.1 * k as f64);
+        let cd = loth(22.7, re, 1.0, gamma);
+        assert!(cd < last + 1e-12, "Re {re}: {cd} after {last}");
+        last = cd;
+    }
+}

@@ -221,17 +221,22 @@ pub struct Flow {
     /// Rays per grain of the shadow quadrature of "shadowed-free-stream" (–). Default 64.
     pub shadow_rays_per_grain: u32,
     /// "auto": DSMC below this Knudsen number λ∞/D (D the aggregate's largest extent), the
-    /// collisionless solver above it (–). Default 100.
+    /// collisionless solver above it (–). Default 10: there the estimated error of neglecting
+    /// collisions, 0.25/Kn, is 2.5 % (measured on a sphere: 1.3 ± 1.1 %; on draconid96 at
+    /// 100 km, Kn = 22: 0.4 ± 0.3 % for 120× the cost; docs/validation.md).
     pub auto_knudsen_threshold: f64,
     /// DSMC: simulated molecules in the domain at the free-stream density (–). Default 1e6.
     pub dsmc_molecules_in_domain: u64,
     /// DSMC: cells (or sub-cells) per local mean free path, at least (–). Default 3.
     pub dsmc_cells_per_mean_free_path: f64,
+    /// DSMC: cells per extent of the meteoroid, at least (–): near a body smaller
+    /// than λ the gas it re-emits varies on its scale. Default 2.
+    pub dsmc_cells_per_body_size: f64,
     /// DSMC: cells per domain edge, at most (–). Default 32.
     pub dsmc_max_cells_per_axis: u32,
     /// DSMC: sub-cells per cell edge where the gas is dense, at most (–). Default 8.
     pub dsmc_max_subcells_per_axis: u32,
-    /// DSMC: the step as a fraction of the mean collision time and of the cell crossing time (–). Default 0.25.
+    /// DSMC: the step as a fraction of the shortest mean collision time and of the cell crossing time (–). Default 0.25.
     pub dsmc_time_step_fraction: f64,
     /// DSMC: transient before sampling, in residence times L/c_w of the gas the grains re-emit (–). Default 3.
     pub dsmc_transient_flow_times: f64,
@@ -275,9 +280,10 @@ impl Default for Flow {
             batches: 32,
             max_reflections: 10_000,
             shadow_rays_per_grain: 64,
-            auto_knudsen_threshold: 100.0,
+            auto_knudsen_threshold: 10.0,
             dsmc_molecules_in_domain: 1_000_000,
             dsmc_cells_per_mean_free_path: 3.0,
+            dsmc_cells_per_body_size: 2.0,
             dsmc_max_cells_per_axis: 32,
             dsmc_max_subcells_per_axis: 8,
             dsmc_time_step_fraction: 0.25,

@@ -97,6 +97,34 @@ pub fn sphere_drag_coefficient_closed_form(speed_ratio: f64, wall_over_free_stre
         + 2.0 * PI.sqrt() / (3.0 * s) * wall_over_free_stream_temperature.sqrt()
 }
 
+/// Drag coefficient of a sphere from the empirical model of Loth (2008),
+/// "Compressibility and rarefaction effects on drag of a spherical particle",
+/// AIAA J. 46(9), 2219–2228, fitted to experiments and DSMC: a
+/// rarefaction-dominated branch for Re ≤ 45 and a compression-dominated one
+/// above, meeting at the "nexus" C_D ≈ 1.63 at Re = 45.
+///
+/// `mach` M = U/a∞, `reynolds` Re = ρ∞ U D/μ∞, `wall_over_gas_temperature`
+/// T_p/T∞, `gamma` the gas's ratio of specific heats. Loth's Knudsen number is
+/// Kn = √(πγ/2) M/Re.
+pub fn sphere_drag_coefficient_loth2008(mach: f64, reynolds: f64, wall_over_gas_temperature: f64, gamma: f64) -> f64 {
+    let (m, re) = (mach, reynolds);
+    if re <= 45.0 {
+        let s = m * (0.5 * gamma).sqrt();
+        let kn = (0.5 * PI * gamma).sqrt() * m / re;
+        let f_kn = 1.0 / (1.0 + kn * (2.514 + 0.8 * (-0.55 / kn).exp()));
+        let cd_kn_re = 24.0 / re * (1.0 + 0.15 * re.powf(0.687)) * f_kn;
+        let cd_fm = sphere_drag_coefficient_closed_form(s, wall_over_gas_temperature);
+        let cd_fm_re = cd_fm / (1.0 + (cd_fm / 1.63 - 1.0) * (re / 45.0).sqrt());
+        let m4 = m.powi(4);
+        (cd_kn_re + m4 * cd_fm_re) / (1.0 + m4)
+    } else {
+        let c_m = if m <= 1.45 { 5.0 / 3.0 + 2.0 / 3.0 * (3.0 * (m + 0.1).ln()).tanh() } else { 2.044 + 0.2 * (-1.8 * (m / 1.5).ln().powi(2)).exp() };
+        let g_m = if m < 0.89 { 1.0 - 1.525 * m.powi(4) } else { 0.0002 + 0.0008 * (12.77 * (m - 2.02)).tanh() };
+        let h_m = 1.0 - 0.258 * c_m / (1.0 + 514.0 * g_m);
+        24.0 / re * (1.0 + 0.15 * re.powf(0.687)) * h_m + 0.42 * c_m / (1.0 + 42500.0 * g_m / re.powf(1.16))
+    }
+}
+
 /// Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_n).
 pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
     let legendre = |z: f64| -> (f64, f64) {

@@ -300,10 +300,12 @@ pub struct SolverChoice {
     pub estimated_collision_error: f64,
 }
 
-/// Relative change of a sphere's drag by gas collisions, times Kn, in the
-/// near-free-molecular range: 0.48 ± 0.09 measured with this DSMC at Kn = 10
-/// (s = 19, domain 20 D; docs/validation.md), rounded.
-pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.5;
+/// Magnitude of the relative change of a sphere's drag by gas collisions,
+/// times Kn, in the near-free-molecular range: with this DSMC (s = 19) the
+/// collisions lower the drag by 1.3 ± 1.1 % at Kn = 10, 6.5 % at Kn = 3 and
+/// 9.5 % at Kn = 1 (Kn × ΔC_D/C_D = −0.13, −0.20, −0.09): 0.25 is an upper
+/// estimate down to Kn ≈ 1 (docs/validation.md).
+pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.25;
 
 /// DSMC below `flow.auto_knudsen_threshold`, the collisionless solver above.
 pub fn choose_solver(cfg: &config::Flow, grid: &SphereGrid, fs: &FreeStream) -> SolverChoice {

@@ -44,6 +44,9 @@ pub struct Dsmc {
     pub molecules_in_domain: u64,
     /// Cells (or sub-cells) per local mean free path, at least.
     pub cells_per_mean_free_path: f64,
+    /// Cells per extent of the meteoroid, at least: near a body smaller than λ
+    /// the re-emitted gas varies on the body's scale, not on λ's.
+    pub cells_per_body_size: f64,
     pub max_cells_per_axis: usize,
     /// Sub-cells per cell edge, at most.
     pub max_subcells_per_axis: usize,
@@ -100,6 +103,7 @@ impl Dsmc {
             species: Vhs::n2(),
             molecules_in_domain: cfg.dsmc_molecules_in_domain,
             cells_per_mean_free_path: cfg.dsmc_cells_per_mean_free_path,
+            cells_per_body_size: cfg.dsmc_cells_per_body_size,
             max_cells_per_axis: cfg.dsmc_max_cells_per_axis as usize,
             max_subcells_per_axis: cfg.dsmc_max_subcells_per_axis as usize,
             time_step_fraction: cfg.dsmc_time_step_fraction,
@@ -144,15 +148,17 @@ impl Dsmc {
         let weight = fs.number_density_m3 * volume / self.molecules_in_domain.max(1) as f64;
         let lambda_inf = sp.mean_free_path(fs.number_density_m3, fs.temperature_K);
         // cells: at most max per axis, at least cells_per_mfp per free-stream λ
-        let per_axis = ((l * self.cells_per_mean_free_path / lambda_inf).ceil() as usize).clamp(2, self.max_cells_per_axis.max(2));
+        // and cells_per_body_size per extent of the meteoroid (a cell much
+        // larger than the body pairs the gas it re-emits with free-stream
+        // molecules that pass far from it: +5 % drag on a sphere at Kn = 10
+        // with 3.3 D cells, −2.4 % with 0.6 D cells; docs/validation.md)
+        let (glo, ghi) = grid.bounds();
+        let body = (0..3).map(|k| ghi[k] - glo[k]).fold(0.0, f64::max);
+        let per_lambda = l * self.cells_per_mean_free_path / lambda_inf;
+        let per_body = if body > 0.0 { l * self.cells_per_body_size / body } else { 0.0 };
+        let per_axis = (per_lambda.max(per_body).ceil() as usize).clamp(2, self.max_cells_per_axis.max(2));
         let h = l / per_axis as f64;
         let cells = per_axis.pow(3);
-        let cell_of = |x: &[f64; 3]| -> usize {
-            let i = (((x[0] - lo[0]) / h) as usize).min(per_axis - 1);
-            let j = (((x[1] - lo[1]) / h) as usize).min(per_axis - 1);
-            let k = (((x[2] - lo[2]) / h) as usize).min(per_axis - 1);
-            (i * per_axis + j) * per_axis + k
-        };
         // inflow faces
         let drift = [fs.speed_m_s, 0.0, 0.0];
         let mut faces: Vec<Face> = Vec::with_capacity(6);
@@ -193,6 +199,8 @@ impl Dsmc {
         // collision cells: sub-cells per cell (1 until the transient has measured the density)
         let mut sub = vec![1usize; cells];
         let mut sub_start: Vec<usize> = (0..=cells).collect();
+        // the gas volume of each collision cell: the cell less the grains in it
+        let mut gas_volume = gas_volumes(grid, lo, h, per_axis, &sub, &sub_start, self.seed);
         let mut sgmax = vec![sigma_g_max_guess(&sp, fs.temperature_K.max(wall_temperature_K.iter().cloned().fold(0.0, f64::max))).max(1e-30); cells];
         let mut remainder = vec![0.0; cells];
         let mut stats = DsmcStats { weight, cells, free_stream_mean_free_path_m: lambda_inf, ..Default::default() };
@@ -330,25 +338,7 @@ impl Dsmc {
             });
             particles.extend(new);
             // sort into collision cells (counting sort: stable, deterministic)
-            let keys: Vec<usize> = particles
-                .par_iter()
-                .map(|p| {
-                    let cidx = cell_of(&p.x);
-                    let k = sub[cidx];
-                    if k == 1 {
-                        sub_start[cidx]
-                    } else {
-                        let hs = h / k as f64;
-                        let ci = cidx / (per_axis * per_axis);
-                        let cj = (cidx / per_axis) % per_axis;
-                        let ck = cidx % per_axis;
-                        let fx = (((p.x[0] - lo[0] - ci as f64 * h) / hs) as usize).min(k - 1);
-                        let fy = (((p.x[1] - lo[1] - cj as f64 * h) / hs) as usize).min(k - 1);
-                        let fz = (((p.x[2] - lo[2] - ck as f64 * h) / hs) as usize).min(k - 1);
-                        sub_start[cidx] + (fx * k + fy) * k + fz
-                    }
-                })
-                .collect();
+            let keys: Vec<usize> = particles.par_iter().map(|p| collision_cell(&p.x, lo, h, per_axis, &sub, &sub_start)).collect();
             let ncc = *sub_start.last().unwrap();
             let mut start_of = vec![0usize; ncc + 1];
             for &k in &keys {
@@ -372,7 +362,6 @@ impl Dsmc {
                 slices.push(a);
                 rest = b;
             }
-            let cell_volume: Vec<f64> = (0..cells).flat_map(|c| std::iter::repeat_n(h * h * h / sub[c].pow(3) as f64, sub[c].pow(3))).collect();
             let results: Vec<(u64, u64)> = slices
                 .into_par_iter()
                 .zip(sgmax.par_iter_mut())
@@ -385,7 +374,7 @@ impl Dsmc {
                     let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ 0xc011);
                     rng.set_stream((step << 24) | k as u64);
                     let mut ms: Vec<Molecule> = sl.iter().map(|p| p.m).collect();
-                    let r = ntc_cell(&sp, &mut ms, cell_volume[k], weight, dt, sg, rem, &mut rng);
+                    let r = ntc_cell(&sp, &mut ms, gas_volume[k], weight, dt, sg, rem, &mut rng);
                     for (p, m) in sl.iter_mut().zip(ms) {
                         p.m = m;
                     }
@@ -411,7 +400,7 @@ impl Dsmc {
             if step == transient_steps {
                 let mut nu_max = nu_inf;
                 for k in 0..cells {
-                    let n_local = density[k] / density_samples.max(1) as f64 * weight / (h * h * h);
+                    let n_local = density[k] / density_samples.max(1) as f64 * weight / gas_volume[k];
                     let lam = sp.mean_free_path(n_local.max(1.0), fs.temperature_K);
                     nu_max = nu_max.max(sp.collision_frequency(n_local, fs.temperature_K));
                     sub[k] = ((h * self.cells_per_mean_free_path / lam).ceil() as usize).clamp(1, self.max_subcells_per_axis.max(1));
@@ -425,10 +414,12 @@ impl Dsmc {
                 sgmax = (0..cells).flat_map(|k| std::iter::repeat_n(old_sg[sub_start[k]], sub[k].pow(3))).collect();
                 remainder = vec![0.0; starts[cells]];
                 sub_start = starts;
+                gas_volume = gas_volumes(grid, lo, h, per_axis, &sub, &sub_start, self.seed);
                 stats.collision_cells = sub_start[cells];
-                // a shorter step if the dense gas collides faster
-                let h_min = h / sub.iter().cloned().max().unwrap_or(1) as f64;
-                let dt_new = self.time_step_fraction * (h_min / (fs.speed_m_s + 3.0 * c)).min(1.0 / nu_max);
+                // a shorter step if the dense gas collides faster: the step stays
+                // a fraction of the shortest local mean collision time; sub-cells
+                // only choose near partners and do not shorten it (Bird's DS2V)
+                let dt_new = self.time_step_fraction * (h / (fs.speed_m_s + 3.0 * c)).min(1.0 / nu_max);
                 if dt_new < dt {
                     dt = dt_new;
                 }
@@ -456,4 +447,70 @@ impl Dsmc {
         sol.wall_time_s = stats.wall_time_s;
         Ok((sol, stats))
     }
+}
+
+/// Index of the collision cell (cell or sub-cell) holding `x`.
+fn collision_cell(x: &[f64; 3], lo: [f64; 3], h: f64, per_axis: usize, sub: &[usize], sub_start: &[usize]) -> usize {
+    let i = (((x[0] - lo[0]) / h) as usize).min(per_axis - 1);
+    let j = (((x[1] - lo[1]) / h) as usize).min(per_axis - 1);
+    let k = (((x[2] - lo[2]) / h) as usize).min(per_axis - 1);
+    let cidx = (i * per_axis + j) * per_axis + k;
+    let n = sub[cidx];
+    if n == 1 {
+        return sub_start[cidx];
+    }
+    let hs = h / n as f64;
+    let fx = (((x[0] - lo[0] - i as f64 * h) / hs) as usize).min(n - 1);
+    let fy = (((x[1] - lo[1] - j as f64 * h) / hs) as usize).min(n - 1);
+    let fz = (((x[2] - lo[2] - k as f64 * h) / hs) as usize).min(n - 1);
+    sub_start[cidx] + (fx * n + fy) * n + fz
+}
+
+/// Gas volume of every collision cell: its volume less the grains' volume in
+/// it, estimated by binning points drawn uniformly in each grain (at least 64,
+/// about 8 per finest collision cell the grain spans), never below 5 % of the
+/// cell. The NTC rate and the density estimate of a cell cut by a grain use
+/// it: the molecules only fill the gas.
+fn gas_volumes(grid: &SphereGrid, lo: [f64; 3], h: f64, per_axis: usize, sub: &[usize], sub_start: &[usize], seed: u64) -> Vec<f64> {
+    let cells = per_axis.pow(3);
+    let n_cc = sub_start[cells];
+    let mut volume: Vec<f64> = (0..cells).flat_map(|c| std::iter::repeat_n(h * h * h / sub[c].pow(3) as f64, sub[c].pow(3))).collect();
+    let h_fine = h / sub.iter().cloned().max().unwrap_or(1) as f64;
+    let solid: Vec<Vec<(usize, f64)>> = (0..grid.len() as u32)
+        .into_par_iter()
+        .map(|g| {
+            let c = grid.centre(g);
+            let r = grid.radius(g);
+            let n = ((8.0 * (r / h_fine).powi(3)).ceil() as usize).clamp(64, 1 << 20);
+            let dv = 4.0 / 3.0 * PI * r * r * r / n as f64;
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5011d);
+            rng.set_stream(g as u64);
+            let mut out: Vec<(usize, f64)> = Vec::new();
+            let mut kept = 0;
+            while kept < n {
+                let p = [2.0 * rng.random::<f64>() - 1.0, 2.0 * rng.random::<f64>() - 1.0, 2.0 * rng.random::<f64>() - 1.0];
+                if p[0] * p[0] + p[1] * p[1] + p[2] * p[2] > 1.0 {
+                    continue;
+                }
+                kept += 1;
+                let x = [c[0] + r * p[0], c[1] + r * p[1], c[2] + r * p[2]];
+                let k = collision_cell(&x, lo, h, per_axis, sub, sub_start);
+                match out.last_mut() {
+                    Some((last, v)) if *last == k => *v += dv,
+                    _ => out.push((k, dv)),
+                }
+            }
+            out
+        })
+        .collect();
+    let full = volume.clone();
+    for list in &solid {
+        for &(k, v) in list {
+            volume[k] -= v;
+        }
+    }
+    for k in 0..n_cc {
+        volume[k] = volume[k].max(0.05 * full[k]);
+    }
+    volume
 }
