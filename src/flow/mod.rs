@@ -309,8 +309,7 @@ pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.25;
 
 /// DSMC below `flow.auto_knudsen_threshold`, the collisionless solver above.
 pub fn choose_solver(cfg: &config::Flow, grid: &SphereGrid, fs: &FreeStream) -> SolverChoice {
-    let (lo, hi) = grid.bounds();
-    let d = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let d = grid.largest_extent();
     let sp = dsmc::collision::Vhs { mass_kg: fs.molecular_mass_kg, ..dsmc::collision::Vhs::n2() };
     let kn = sp.mean_free_path(fs.number_density_m3, fs.temperature_K) / d;
     let solver = if kn < cfg.auto_knudsen_threshold { config::FlowSolver::Dsmc } else { config::FlowSolver::FreeMolecular };

@@ -268,6 +268,12 @@ impl SphereGrid {
         (self.lo, self.hi)
     }
 
+    /// The largest edge of the grid's box: the meteoroid's size D of its
+    /// Knudsen number and of the DSMC cell criterion.
+    pub fn largest_extent(&self) -> f64 {
+        (0..3).map(|k| self.hi[k] - self.lo[k]).fold(0.0, f64::max)
+    }
+
     pub fn item_count(&self) -> usize {
         self.items.len()
     }

@@ -152,8 +152,7 @@ impl Dsmc {
         // larger than the body pairs the gas it re-emits with free-stream
         // molecules that pass far from it: +5 % drag on a sphere at Kn = 10
         // with 3.3 D cells, −2.4 % with 0.6 D cells; docs/validation.md)
-        let (glo, ghi) = grid.bounds();
-        let body = (0..3).map(|k| ghi[k] - glo[k]).fold(0.0, f64::max);
+        let body = grid.largest_extent();
         let per_lambda = l * self.cells_per_mean_free_path / lambda_inf;
         let per_body = if body > 0.0 { l * self.cells_per_body_size / body } else { 0.0 };
         let per_axis = (per_lambda.max(per_body).ceil() as usize).clamp(2, self.max_cells_per_axis.max(2));
