@@ -205,6 +205,9 @@ fn dsmc_agrees_with_the_free_molecular_solver_at_a_large_knudsen_number() {
     let (d, stats) = Dsmc::from_config(&cfg).solve(&grid, &wall, &fs).unwrap();
     eprintln!("{stats:?}");
     assert!(stats.steady, "settled to {}", stats.transient_settling);
+    // the λ rule alone would give 2 cells per axis; the body-size rule
+    // (flow.dsmc_cells_per_body_size = 2 per 2 mm across 8 mm) gives 8
+    assert_eq!(stats.cells, 8usize.pow(3), "cells resolve the body");
     assert!(stats.collisions < stats.molecule_moves / 500, "{} collisions in {} moves", stats.collisions, stats.molecule_moves);
     let fm = FreeMolecular { molecules: 2_000_000, batches: 16, seed: 9, max_reflections: 100 }.solve(&grid, &wall, &fs).unwrap();
     let z = |a: f64, ea: f64, b: f64, eb: f64| (a - b).abs() / (ea * ea + eb * eb).sqrt();
