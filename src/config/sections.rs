@@ -332,13 +332,35 @@ pub struct Dem {
     pub dissipation_s: f64,
     /// η_tang, tangential damping constant (kg s⁻¹). Default 2.5e-2, Sect. 4.2.3.
     pub tangential_damping_kg_s: f64,
-    /// Factor c of η_roll = η_twist = c r³ η_tang (–). Default 0.4, Sect. 4.2.3.
+    /// Factor c of η_roll = η_twist = c r_red² η_tang (–). Default 0.4, Sect. 4.2.3 (docs/model.md).
     pub roll_twist_damping_factor: f64,
+    /// How the sliding, twisting and rolling dampers of Eqs. 26, 28, 29 are
+    /// stepped: "implicit" (default; backward Euler per pair, stable at any step)
+    /// or "explicit" (the forces of the half-step velocities, as the paper;
+    /// unstable beyond ~5e-9 s). docs/model.md.
+    pub friction_integration: FrictionIntegration,
+}
+
+/// Time integration of the viscous friction dampers (`dem.friction_integration`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrictionIntegration {
+    /// Each pair's dampers solved by backward Euler in a sweep over the pairs
+    /// (in a fixed colouring): stable at any step, exact steady creep.
+    Implicit,
+    /// Friction forces of the half-step velocities inside velocity Verlet.
+    Explicit,
 }
 
 impl Default for Dem {
     fn default() -> Self {
-        Dem { time_step_s: 1e-9, dissipation_s: 3.26e-7, tangential_damping_kg_s: 2.5e-2, roll_twist_damping_factor: 0.4 }
+        Dem {
+            time_step_s: 1e-9,
+            dissipation_s: 3.26e-7,
+            tangential_damping_kg_s: 2.5e-2,
+            roll_twist_damping_factor: 0.4,
+            friction_integration: FrictionIntegration::Implicit,
+        }
     }
 }
 

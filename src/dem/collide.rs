@@ -1,8 +1,11 @@
 //! Two grains colliding (Sect. 4.2.3): the calibration experiment of the
-//! dissipation constant A. Velocity Verlet in the centre-of-mass frame, forces
-//! from the contact law evaluated with the half-step velocities.
+//! dissipation constant A, stepped as the many-grain DEM steps
+//! ([`super::system`]): with implicit friction, half kick, the pair's dampers
+//! by backward Euler, drift, normal force, half kick; with explicit friction,
+//! velocity Verlet with every force of the half-step velocities.
 
-use super::contact::ringl_urbassek::{contact, ContactLaw, Pair};
+use super::contact::implicit::{relax_dampers, Body, DamperFactors};
+use super::contact::ringl_urbassek::{contact, normal_force_with, ContactLaw, Pair, PairConstants, ContactResult};
 use super::contact::{adhesion_force, equilibrium_overlap, reduced_radius};
 use crate::error::{Error, Result};
 
@@ -78,25 +81,68 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     let rr = reduced_radius(ri, rj);
     let eq = equilibrium_overlap(law.surface_energy, law.effective_modulus, rr);
     let bound = 0.5 * rr; // an overlap of half the reduced radius is a blown-up step
+    let implicit = law.implicit_friction();
+    let k_pair = PairConstants::new(ri, rj);
+    let factors = DamperFactors::new(law, &k_pair, (ri, rj), (1.0 / m[0], 1.0 / inertia[0]), (1.0 / m[1], 1.0 / inertia[1]), dt);
+    let overlap_of = |x: &[[f64; 3]; 2]| {
+        let d_vec = [x[1][0] - x[0][0], x[1][1] - x[0][1], x[1][2] - x[0][2]];
+        let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
+        (d_vec, d, ri + rj - d)
+    };
+    // velocity change of each grain by the last friction step (implicit)
+    let mut fric = [[[0.0; 3]; 2]; 2];
     loop {
         let mut vh = v;
         let mut wh = w;
         for g in 0..2 {
             for k in 0..3 {
-                vh[g][k] += 0.5 * dt * a[g][k];
-                wh[g][k] += 0.5 * dt * alpha[g][k];
+                vh[g][k] += 0.5 * dt * a[g][k] - 0.5 * fric[0][g][k];
+                wh[g][k] += 0.5 * dt * alpha[g][k] - 0.5 * fric[1][g][k];
+            }
+        }
+        fric = [[[0.0; 3]; 2]; 2];
+        if implicit {
+            let (d_vec, d, ov) = overlap_of(&x);
+            if ov > 0.0 && d > 0.0 {
+                let mut b = [0, 1].map(|g| Body { v: vh[g], w: wh[g], inv_mass: 1.0 / m[g], inv_inertia: 1.0 / inertia[g] });
+                let [bi, bj] = &mut b;
+                relax_dampers(law, &k_pair, &factors, d_vec, d, ov, dt, bi, bj);
+                for g in 0..2 {
+                    for k in 0..3 {
+                        fric[0][g][k] = b[g].v[k] - vh[g][k];
+                        fric[1][g][k] = b[g].w[k] - wh[g][k];
+                    }
+                    (vh[g], wh[g]) = (b[g].v, b[g].w);
+                }
+            }
+        }
+        for g in 0..2 {
+            for k in 0..3 {
                 x[g][k] += dt * vh[g][k];
             }
         }
         t += dt;
         steps += 1;
-        let p = Pair { x_i: x[0], x_j: x[1], v_i: vh[0], v_j: vh[1], w_i: wh[0], w_j: wh[1], r_i: ri, r_j: rj };
-        match contact(law, &p) {
+        let touching = if implicit {
+            // the normal force, with the velocity predicted for the step's end
+            let (d_vec, d, ov) = overlap_of(&x);
+            (ov > 0.0 && d > 0.0).then(|| {
+                let vp = [0, 1].map(|g| [0, 1, 2].map(|k| vh[g][k] + 0.5 * dt * a[g][k] + 0.5 * fric[0][g][k]));
+                let vn = (0..3).map(|k| (vp[0][k] - vp[1][k]) * d_vec[k]).sum::<f64>() / d;
+                let f = normal_force_with(law, &k_pair, ov, vn) / d;
+                ContactResult { overlap: ov, force_i: d_vec.map(|c| f * c), ..Default::default() }
+            })
+        } else {
+            contact(law, &Pair { x_i: x[0], x_j: x[1], v_i: vh[0], v_j: vh[1], w_i: wh[0], w_j: wh[1], r_i: ri, r_j: rj })
+        };
+        match touching {
             None => {
                 a = [[0.0; 3]; 2];
                 alpha = [[0.0; 3]; 2];
+                // apart: no force acts any more, the drift velocity is the velocity
                 v = vh;
                 w = wh;
+                fric = [[[0.0; 3]; 2]; 2];
                 if normal_speed(&x, &v) < 0.0 || steps > 1 {
                     let vn_out = normal_speed(&x, &v);
                     let e1 = kinetic(m, inertia, &v, &w);
@@ -141,8 +187,8 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
                 }
                 for g in 0..2 {
                     for k in 0..3 {
-                        v[g][k] = vh[g][k] + 0.5 * dt * a[g][k];
-                        w[g][k] = wh[g][k] + 0.5 * dt * alpha[g][k];
+                        v[g][k] = vh[g][k] + 0.5 * dt * a[g][k] + 0.5 * fric[0][g][k];
+                        w[g][k] = wh[g][k] + 0.5 * dt * alpha[g][k] + 0.5 * fric[1][g][k];
                     }
                 }
                 if t >= c.max_time_s {

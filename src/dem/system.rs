@@ -1,12 +1,29 @@
 //! The many-grain DEM of Eqs. 21–23: translation and rotation of every grain
 //! under its external (aerodynamic) force and the contact forces and moments
-//! of the Ringl & Urbassek law, integrated with velocity Verlet (forces from
-//! the half-step velocities). Structure-of-arrays state, Verlet neighbour lists
-//! with a skin built on a cell grid, and a rayon force loop whose per-pair
-//! results are summed in pair order, so the result does not depend on the
-//! thread count.
+//! of the Ringl & Urbassek law. Structure-of-arrays state, Verlet neighbour
+//! lists with a skin built on a cell grid, and a rayon force loop whose
+//! per-pair results are summed in pair order, so the result does not depend
+//! on the thread count.
+//!
+//! The step (docs/model.md, "Time integration of the dampers"), with
+//! `dem.friction_integration = "implicit"`:
+//! 1. half kick of the conservative and external forces;
+//! 2. the friction dampers of every touching pair by backward Euler
+//!    ([`super::contact::implicit`]), swept over the pairs colour by colour (no
+//!    two pairs of a colour share a grain, so a colour runs in parallel and the
+//!    result is the same for any thread count);
+//! 3. drift;
+//! 4. normal forces (Hertz, adhesion and the clamped dissipation of Eq. 25)
+//!    at the new positions, and the second half kick.
+//!
+//! The reported velocity at the step's end carries half of the step's
+//! friction impulse (the other half is taken back by the next step's first
+//! kick), so that a steady creep reads F/η. With `"explicit"` the friction is a
+//! force of the half-step velocities inside velocity Verlet (the paper's
+//! scheme; stable only below ~5e-9 s).
 
-use super::contact::ringl_urbassek::{contact_with, ContactLaw, PairConstants};
+use super::contact::implicit::{relax_dampers, Body, DamperFactors};
+use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -134,6 +151,8 @@ pub struct Timers {
     pub gather_s: f64,
     /// Stability checks.
     pub check_s: f64,
+    /// The implicit friction sweep.
+    pub friction_s: f64,
 }
 
 /// One entry of the Verlet list: what the loop reads for every pair (the
@@ -194,6 +213,88 @@ pub struct Dem {
     at_rebuild: Vec<V3>,
     chunk_buf: Vec<(f64, f64)>,
     parallel: bool,
+    /// The implicit friction sweep's order. Pairs whose two grains lie in one
+    /// block of `CHUNK` consecutive grains, by block (then pair index), and
+    /// where each block starts: blocks share no grain and run in parallel.
+    block_order: Vec<u32>,
+    block_start: Vec<u32>,
+    /// The other pairs by colour (then pair index), and where each colour
+    /// starts. The last class (if any) holds the pairs that found no free
+    /// colour and is swept serially.
+    colour_order: Vec<u32>,
+    colour_start: Vec<u32>,
+    /// Each pair's backward-Euler factors, for the step `damper_dt`.
+    dampers: Vec<DamperFactors>,
+    damper_dt: f64,
+    /// Velocity and angular-velocity change of each grain by the last friction sweep.
+    fric_dv: Vec<V3>,
+    fric_dw: Vec<V3>,
+    /// Velocity predicted for the end of the step (for the normal dissipation).
+    v_pred: Vec<V3>,
+}
+
+/// A shared pointer into a per-grain array, written by the friction sweep at
+/// grain indices that no other pair of the same colour touches.
+#[derive(Clone, Copy)]
+struct GrainPtr(*mut V3);
+unsafe impl Send for GrainPtr {}
+unsafe impl Sync for GrainPtr {}
+impl GrainPtr {
+    /// The entry of grain `i` (a method, so that closures capture the wrapper).
+    fn at(self, i: usize) -> *mut V3 {
+        // SAFETY: callers pass an index of the array this points into
+        unsafe { self.0.add(i) }
+    }
+}
+
+/// Most colours of the greedy edge colouring (a grain with more neighbour
+/// pairs than half this spills into a last, serial class).
+const MAX_COLOURS: usize = 128;
+
+/// A greedy edge colouring of the pairs in their order: each pair takes the
+/// lowest colour that neither of its grains has yet; no two pairs of one
+/// colour share a grain. A pair that finds none of [`MAX_COLOURS`] free gets
+/// colour `MAX_COLOURS` (a class that may share grains).
+pub fn edge_colours(n_grains: usize, pairs: &[(u32, u32)]) -> Vec<u8> {
+    let mut used = vec![0u128; n_grains];
+    pairs
+        .iter()
+        .map(|&(i, j)| {
+            let free = !(used[i as usize] | used[j as usize]);
+            let c = if free == 0 { MAX_COLOURS } else { free.trailing_zeros() as usize };
+            if c < MAX_COLOURS {
+                used[i as usize] |= 1 << c;
+                used[j as usize] |= 1 << c;
+            }
+            c as u8
+        })
+        .collect()
+}
+
+/// The items `0..colour.len()` selected by `keep`, grouped by `group(k)` and
+/// within a group ordered by (colour, index); with the start of each group.
+fn grouped_by_colour(colour: &[u8], groups: usize, group: &dyn Fn(usize) -> Option<usize>) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; groups + 1];
+    for k in 0..colour.len() {
+        if let Some(g) = group(k) {
+            start[g + 1] += 1;
+        }
+    }
+    for g in 0..groups {
+        start[g + 1] += start[g];
+    }
+    let mut order: Vec<u32> = vec![0; start[groups] as usize];
+    let mut fill = start.clone();
+    for k in 0..colour.len() {
+        if let Some(g) = group(k) {
+            order[fill[g] as usize] = k as u32;
+            fill[g] += 1;
+        }
+    }
+    for g in 0..groups {
+        order[start[g] as usize..start[g + 1] as usize].sort_by_key(|&k| (colour[k as usize], k));
+    }
+    (order, start)
 }
 
 /// An order of the points along a Morton (Z-order) curve on a grid of `cell`:
@@ -228,6 +329,8 @@ fn d2(a: &V3, b: &V3) -> f64 {
 
 /// Chunk length of the parallel loops.
 const CHUNK: usize = 2048;
+/// Least pairs per task of the friction sweep.
+const SWEEP_CHUNK: usize = 1024;
 
 impl Dem {
     pub fn new(law: ContactLaw, grains: Grains, time_step_s: f64, sticking_speed_m_s: f64) -> Self {
@@ -258,8 +361,17 @@ impl Dem {
             torque: vec![[0.0; 3]; n],
             at_rebuild: grains.position.clone(),
             chunk_buf: vec![],
-            grains,
             parallel: true,
+            dampers: vec![],
+            damper_dt: 0.0,
+            block_order: vec![],
+            block_start: vec![0],
+            colour_order: vec![],
+            colour_start: vec![0],
+            fric_dv: vec![[0.0; 3]; n],
+            fric_dw: vec![[0.0; 3]; n],
+            v_pred: grains.velocity.clone(),
+            grains,
         };
         d.rebuild();
         // contacts present at the start are bonds, not collisions
@@ -362,6 +474,21 @@ impl Dem {
         self.as_j = as_j;
         self.as_j_start = as_j_start;
         self.consts = pairs.iter().map(|p| PairConstants::new(g.radius[p.i as usize], g.radius[p.j as usize])).collect();
+        if self.law.implicit_friction() {
+            // Grains are stored in Morton order: most pairs lie inside one block of
+            // CHUNK grains. Within a block the pairs go colour by colour, so that
+            // consecutive pairs rarely share a grain (each would wait for the last one's
+            // result); the pairs between blocks go in colour classes.
+            let ij: Vec<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
+            let colour = edge_colours(n, &ij);
+            let block = |g: u32| g as usize / CHUNK;
+            let inner = |k: usize| (block(ij[k].0) == block(ij[k].1)).then(|| block(ij[k].0));
+            (self.block_order, self.block_start) = grouped_by_colour(&colour, n.div_ceil(CHUNK), &inner);
+            let classes = colour.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+            let cross = |k: usize| (block(ij[k].0) != block(ij[k].1)).then(|| colour[k] as usize);
+            (self.colour_order, self.colour_start) = grouped_by_colour(&colour, classes, &cross);
+            self.damper_dt = 0.0; // factors for the new list at the next sweep
+        }
         self.pairs = pairs;
         self.out = vec![PairOut::default(); self.pairs.len()];
         self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
@@ -376,6 +503,8 @@ impl Dem {
         let t0 = std::time::Instant::now();
         let g = &self.grains;
         let law = &self.law;
+        let implicit = law.implicit_friction();
+        let v_pred = &self.v_pred;
         let v_stick = self.sticking_speed_m_s;
         // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
         // returns the event and the overlap relative to r_red (0 without contact)
@@ -393,15 +522,26 @@ impl Dem {
             }
             let d = dd.sqrt();
             let overlap = p.r_sum - d;
+            let new_contact = |p: &mut PairEntry, vn: f64| {
+                if p.in_contact {
+                    0
+                } else {
+                    p.in_contact = true;
+                    if vn < v_stick { 1 } else { 2 }
+                }
+            };
+            if implicit {
+                // normal forces only: the friction is the sweep's (no moment about the centres)
+                let (vi, vj) = (&v_pred[i], &v_pred[j]);
+                let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
+                let f = normal_force_with(law, k, overlap, vn) / d;
+                o.force_i = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
+                return (new_contact(p, vn), overlap / k.r_red, false);
+            }
             let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
             let v_rel = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
             let c = contact_with(law, k, d_vec, d, overlap, v_rel, g.angular_velocity[i], g.angular_velocity[j]);
-            let mut ev = 0;
-            if !p.in_contact {
-                p.in_contact = true;
-                let vn = (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d;
-                ev = if vn < v_stick { 1 } else { 2 };
-            }
+            let ev = new_contact(p, (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d);
             o.force_i = c.force_i;
             o.torque_i = c.torque_i;
             *tj = c.torque_j;
@@ -457,12 +597,15 @@ impl Dem {
         self.counters.supercritical_collisions += sup;
         self.counters.bonds += sub + sup;
         self.counters.bonds_broken += broken;
-        self.counters.yielding_contacts = capped;
+        if !implicit {
+            self.counters.yielding_contacts = capped;
+        }
         self.counters.bonds -= broken.min(self.counters.bonds);
         let t1 = std::time::Instant::now();
         self.timers.pairs_s += (t1 - t0).as_secs_f64();
         // per grain, its pairs in a fixed order: the same sums whatever the thread count
         let (out, out_tj, ai, aj, ajs) = (&self.out, &self.out_torque_j, &self.as_i_start, &self.as_j, &self.as_j_start);
+        let (fdv, fdw) = (&self.fric_dv, &self.fric_dw);
         let g = &mut self.grains;
         let (fe, te, im, ii) = (&g.external_force, &g.external_torque, &g.inv_mass, &g.inv_inertia);
         let sum = |i: usize, f: &mut V3, t: &mut V3, v: &mut V3, w: &mut V3| {
@@ -471,20 +614,36 @@ impl Dem {
             for o in &out[ai[i] as usize..ai[i + 1] as usize] {
                 for d in 0..3 {
                     f[d] += o.force_i[d];
-                    t[d] += o.torque_i[d];
+                }
+                if !implicit {
+                    for d in 0..3 {
+                        t[d] += o.torque_i[d];
+                    }
                 }
             }
             for &k in &aj[ajs[i] as usize..ajs[i + 1] as usize] {
-                let (fo, tq) = (&out[k as usize].force_i, &out_tj[k as usize]);
+                let fo = &out[k as usize].force_i;
                 for d in 0..3 {
                     f[d] -= fo[d];
-                    t[d] += tq[d];
+                }
+                if !implicit {
+                    let tq = &out_tj[k as usize];
+                    for d in 0..3 {
+                        t[d] += tq[d];
+                    }
                 }
             }
             if let Some(dt) = kick_dt {
                 for d in 0..3 {
                     v[d] += 0.5 * dt * f[d] * im[i];
                     w[d] += 0.5 * dt * t[d] * ii[i];
+                }
+                if implicit {
+                    // the synchronised velocity carries half of the step's friction impulse
+                    for d in 0..3 {
+                        v[d] += 0.5 * fdv[i][d];
+                        w[d] += 0.5 * fdw[i][d];
+                    }
                 }
             }
         };
@@ -605,8 +764,173 @@ impl Dem {
         Ok(())
     }
 
-    /// One velocity-Verlet step (forces from the half-step velocities).
+    /// One step: implicit dampers between the half kicks (module docs), or
+    /// velocity Verlet with every force of the half-step velocities.
     pub fn step(&mut self) -> Result<()> {
+        if self.law.implicit_friction() {
+            self.step_implicit()
+        } else {
+            self.step_explicit()
+        }
+    }
+
+    /// Steps 1–4 of the module docs.
+    fn step_implicit(&mut self) -> Result<()> {
+        let t_start = std::time::Instant::now();
+        let dt = self.time_step_s;
+        let parallel = self.parallel;
+        // 1. half kick, less the half of the last friction impulse that the velocity carries
+        {
+            let (force, torque) = (&self.force, &self.torque);
+            let g = &mut self.grains;
+            let (im, ii) = (&g.inv_mass, &g.inv_inertia);
+            // the velocities before the sweep go into fric_dv/dw: the sweep's change is taken at the drift
+            let kick = |i: usize, (((v, w), dv), dw): (((&mut V3, &mut V3), &mut V3), &mut V3)| {
+                for k in 0..3 {
+                    v[k] += 0.5 * dt * force[i][k] * im[i] - 0.5 * dv[k];
+                    w[k] += 0.5 * dt * torque[i][k] * ii[i] - 0.5 * dw[k];
+                }
+                *dv = *v;
+                *dw = *w;
+            };
+            let it = g.velocity.par_iter_mut().zip(g.angular_velocity.par_iter_mut()).zip(self.fric_dv.par_iter_mut()).zip(self.fric_dw.par_iter_mut());
+            if parallel {
+                it.enumerate().with_min_len(CHUNK).for_each(|(i, x)| kick(i, x));
+            } else {
+                for (i, x) in g.velocity.iter_mut().zip(g.angular_velocity.iter_mut()).zip(self.fric_dv.iter_mut()).zip(self.fric_dw.iter_mut()).enumerate() {
+                    kick(i, x);
+                }
+            }
+        }
+        let t_sweep = std::time::Instant::now();
+        self.timers.drift_s += (t_sweep - t_start).as_secs_f64();
+        // 2. the dampers
+        self.friction_sweep(dt);
+        let t_drift = std::time::Instant::now();
+        self.timers.friction_s += (t_drift - t_sweep).as_secs_f64();
+        // 3. drift (and the velocity the normal dissipation will see at the step's end)
+        let (force, at_rebuild) = (&self.force, &self.at_rebuild);
+        let g = &mut self.grains;
+        let (im, fe, v, w) = (&g.inv_mass, &g.external_force, &g.velocity, &g.angular_velocity);
+        type Out<'a> = (((&'a mut V3, &'a mut V3), &'a mut V3), &'a mut V3);
+        let drift = |i: usize, (((x, vp), dv), dw): Out| -> (f64, f64) {
+            let mut work = 0.0;
+            for k in 0..3 {
+                dv[k] = v[i][k] - dv[k];
+                dw[k] = w[i][k] - dw[k];
+                x[k] += dt * v[i][k];
+                vp[k] = v[i][k] + 0.5 * dt * force[i][k] * im[i] + 0.5 * dv[k];
+                if im[i] > 0.0 {
+                    work += dt * fe[i][k] * v[i][k];
+                }
+            }
+            (d2(x, &at_rebuild[i]), work)
+        };
+        let chunk_result = |c: usize, x: &mut [V3], vp: &mut [V3], dv: &mut [V3], dw: &mut [V3]| -> (f64, f64) {
+            let mut acc = (0.0f64, 0.0f64);
+            for k in 0..x.len() {
+                let r = drift(c * CHUNK + k, (((&mut x[k], &mut vp[k]), &mut dv[k]), &mut dw[k]));
+                acc = (acc.0.max(r.0), acc.1 + r.1);
+            }
+            acc
+        };
+        let (max_disp2, work) = if parallel {
+            self.chunk_buf.clear();
+            g.position
+                .par_chunks_mut(CHUNK)
+                .zip(self.v_pred.par_chunks_mut(CHUNK))
+                .zip(self.fric_dv.par_chunks_mut(CHUNK))
+                .zip(self.fric_dw.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(c, (((x, vp), dv), dw))| chunk_result(c, x, vp, dv, dw))
+                .collect_into_vec(&mut self.chunk_buf);
+            self.chunk_buf.iter().fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1 + b.1))
+        } else {
+            let mut acc = (0.0f64, 0.0f64);
+            for (c, (((x, vp), dv), dw)) in g
+                .position
+                .chunks_mut(CHUNK)
+                .zip(self.v_pred.chunks_mut(CHUNK))
+                .zip(self.fric_dv.chunks_mut(CHUNK))
+                .zip(self.fric_dw.chunks_mut(CHUNK))
+                .enumerate()
+            {
+                let r = chunk_result(c, x, vp, dv, dw);
+                acc = (acc.0.max(r.0), acc.1 + r.1);
+            }
+            acc
+        };
+        self.external_work_J += work;
+        self.timers.drift_s += t_drift.elapsed().as_secs_f64();
+        // 4. normal forces at the new positions, second half kick
+        self.finish_step(max_disp2, dt)
+    }
+
+    /// The sliding, twisting and rolling dampers of every touching pair over
+    /// `dt`, colour class by colour class (module docs); counts the contacts
+    /// with a damper at its cap.
+    fn friction_sweep(&mut self, dt: f64) {
+        if self.damper_dt != dt || self.dampers.len() != self.pairs.len() {
+            let (g, law) = (&self.grains, &self.law);
+            self.dampers = self
+                .pairs
+                .iter()
+                .zip(&self.consts)
+                .map(|(p, k)| {
+                    let (i, j) = (p.i as usize, p.j as usize);
+                    DamperFactors::new(law, k, (g.radius[i], g.radius[j]), (g.inv_mass[i], g.inv_inertia[i]), (g.inv_mass[j], g.inv_inertia[j]), dt)
+                })
+                .collect();
+            self.damper_dt = dt;
+        }
+        let law = &self.law;
+        let (pairs, consts, dampers) = (&self.pairs, &self.consts, &self.dampers);
+        let g = &mut self.grains;
+        let (x, im, ii) = (&g.position, &g.inv_mass, &g.inv_inertia);
+        let (pv, pw) = (GrainPtr(g.velocity.as_mut_ptr()), GrainPtr(g.angular_velocity.as_mut_ptr()));
+        let relax = |k: u32| -> u64 {
+            let p = &pairs[k as usize];
+            if !p.in_contact {
+                return 0;
+            }
+            let (i, j) = (p.i as usize, p.j as usize);
+            let (xi, xj) = (&x[i], &x[j]);
+            let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+            let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
+            let overlap = p.r_sum - d;
+            if overlap <= 0.0 || d == 0.0 {
+                return 0;
+            }
+            // SAFETY: i ≠ j, and no pair swept at the same time touches grain i or j (the
+            // blocks share no grain; within a colour class no two pairs share one)
+            // (colour_pairs), so these are the only references to their entries now
+            let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
+            let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
+            let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
+            let y = relax_dampers(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &mut bi, &mut bj);
+            (*vi, *wi, *vj, *wj) = (bi.v, bi.w, bj.v, bj.w);
+            y.any() as u64
+        };
+        let blocks = self.block_start.len() - 1;
+        let block = |b: usize| {
+            self.block_order[self.block_start[b] as usize..self.block_start[b + 1] as usize].iter().map(|&k| relax(k)).sum::<u64>()
+        };
+        let mut yielding =
+            if self.parallel && blocks > 1 { (0..blocks).into_par_iter().map(block).sum::<u64>() } else { (0..blocks).map(block).sum::<u64>() };
+        for c in 0..self.colour_start.len() - 1 {
+            let class = &self.colour_order[self.colour_start[c] as usize..self.colour_start[c + 1] as usize];
+            // the spill class (pairs without a free colour) may share grains: serial
+            yielding += if self.parallel && c < MAX_COLOURS && class.len() >= 2 * SWEEP_CHUNK {
+                class.par_iter().with_min_len(SWEEP_CHUNK).map(|&k| relax(k)).sum::<u64>()
+            } else {
+                class.iter().map(|&k| relax(k)).sum::<u64>()
+            };
+        }
+        self.counters.yielding_contacts = yielding;
+    }
+
+    /// Velocity Verlet with the forces of the half-step velocities.
+    fn step_explicit(&mut self) -> Result<()> {
         let t_start = std::time::Instant::now();
         let dt = self.time_step_s;
         let (force, torque, at_rebuild) = (&self.force, &self.torque, &self.at_rebuild);
@@ -655,6 +979,12 @@ impl Dem {
         };
         self.external_work_J += work;
         self.timers.drift_s += t_start.elapsed().as_secs_f64();
+        self.finish_step(max_disp2, dt)
+    }
+
+    /// Neighbour lists if a grain moved more than half the skin, forces at the
+    /// new positions with the second half kick, and the checks when due.
+    fn finish_step(&mut self, max_disp2: f64, dt: f64) -> Result<()> {
         if 4.0 * max_disp2 > self.skin_m * self.skin_m {
             let t = std::time::Instant::now();
             self.rebuild();

@@ -55,6 +55,9 @@ pub struct ContactLaw {
     pub roll_twist_factor: f64,
     /// ξ_yield (m).
     pub critical_rolling_displacement: f64,
+    /// How the dampers are stepped (`dem.friction_integration`): the DEM and the
+    /// two-grain collision follow it.
+    pub friction_integration: crate::config::FrictionIntegration,
 }
 
 impl ContactLaw {
@@ -68,6 +71,7 @@ impl ContactLaw {
             tangential_damping: cfg.dem.tangential_damping_kg_s,
             roll_twist_factor: cfg.dem.roll_twist_damping_factor,
             critical_rolling_displacement: m.critical_rolling_displacement_m,
+            friction_integration: cfg.dem.friction_integration,
         }
     }
 
@@ -101,6 +105,12 @@ impl ContactLaw {
     #[inline]
     pub fn rolling_cap(&self, r_red: f64) -> f64 {
         2.0 * adhesion_force(self.surface_energy, r_red) * self.critical_rolling_displacement
+    }
+
+    /// Whether the dampers are stepped implicitly ([`super::implicit`]).
+    #[inline]
+    pub fn implicit_friction(&self) -> bool {
+        self.friction_integration == crate::config::FrictionIntegration::Implicit
     }
 
     /// η_roll = η_twist = c r_red² η_tang (kg m² s⁻¹).
@@ -231,6 +241,15 @@ impl PairConstants {
     }
 }
 
+/// The net normal force of Eqs. 1 and 25 on grain i along n̂ for a pair that
+/// overlaps by `overlap` > 0 and approaches at `v_n`: F_adh − max(0, (2/3)
+/// E/(1−ν²) √r_red (δ^{3/2} + A v_n √δ)), with the pair's constants.
+#[inline]
+pub fn normal_force_with(law: &ContactLaw, k: &PairConstants, overlap: f64, v_n: f64) -> f64 {
+    let sd = overlap.sqrt();
+    k.f_adh(law) - (k.k_hertz(law) * (overlap * sd + law.dissipation * v_n * sd)).max(0.0)
+}
+
 /// Eqs. 24–29 for a pair already known to overlap, `d_vec` = x_j − x_i with
 /// |d_vec| = `d` > 0 and overlap = r_i + r_j − d > 0: the same arithmetic as
 /// [`contact`] with the pair's constants precomputed.
@@ -252,8 +271,7 @@ pub fn contact_with(
     let v_n = dot(v_rel, n);
     let sd = overlap.sqrt();
     let f_adh = k.f_adh(law);
-    let rep = (k.k_hertz(law) * (overlap * sd + law.dissipation * v_n * sd)).max(0.0);
-    let mut force = scale(n, f_adh - rep);
+    let mut force = scale(n, normal_force_with(law, k, overlap, v_n));
     let mut res = ContactResult { overlap, ..Default::default() };
     let v_c = add(v_rel, cross(add(scale(w_i, a_i), scale(w_j, a_j)), n));
     let v_t = sub(v_c, scale(n, dot(v_c, n)));

@@ -1,0 +1,365 @@
+//! The viscous dampers of Eqs. 25, 26, 28 and 29 integrated implicitly, one
+//! pair at a time (docs/model.md, "Time integration of the dampers").
+//!
+//! Below its cap each damper is a linear drag on one relative velocity of the
+//! pair: the contact point's tangential velocity v_t (sliding, η_tang), the
+//! relative spin about the normal ω_tw (twisting, η_twist) and the relative
+//! spin about a tangent ω_ro (rolling, η_roll). For an isolated pair that
+//! velocity obeys du/dt = −η K u, K the pair's effective inverse inertia for
+//! that motion. Its rate η K is 5e8 s⁻¹ for sliding 50 µm grains: an explicit
+//! update is unstable beyond ~4 ns. Here each damper's impulse over the step
+//! is solved by backward Euler, u' = u / (1 + η K dt), which is stable at any
+//! step, never reverses u, and — with the load added before it — gives the
+//! steady creep u = F/η exactly at any step. Above its cap the damper yields as
+//! in the law: the impulse is the cap times dt, and the two branches meet
+//! continuously (η|u'| = cap on both sides).
+//!
+//! The normal viscoelastic term A v_n √δ of Eq. 25 is not here: it is part of
+//! the clamped repulsion max(0, …) and stays in the force loop.
+//!
+//! Sign conventions are those of [`super::ringl_urbassek`]: n̂ from i to j,
+//! the friction force acts on i at the contact point (a_i n̂ from i) and its
+//! opposite on j (−a_j n̂ from j); the twisting and rolling moments on j are the
+//! opposite of those on i. Momentum and angular momentum are conserved to
+//! round-off and the kinetic energy never grows (tests below).
+
+use super::ringl_urbassek::{ContactLaw, PairConstants};
+
+type V3 = [f64; 3];
+
+#[inline]
+fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn cross(a: V3, b: V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// One grain as the damper step sees it: velocity, angular velocity and its
+/// inverse mass and moment of inertia (0 for a grain held fixed).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Body {
+    pub v: V3,
+    pub w: V3,
+    pub inv_mass: f64,
+    pub inv_inertia: f64,
+}
+
+/// Which dampers were at their caps (yielding) in the step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Yield {
+    pub sliding: bool,
+    pub twisting: bool,
+    pub rolling: bool,
+}
+
+impl Yield {
+    pub fn any(&self) -> bool {
+        self.sliding || self.twisting || self.rolling
+    }
+}
+
+/// The backward-Euler impulse per unit relative velocity of a damper η on a
+/// motion of inverse inertia K over dt: η dt / (1 + η K dt).
+#[inline(always)]
+fn linear_factor(eta: f64, k: f64, dt: f64) -> f64 {
+    eta * dt / (1.0 + eta * k * dt)
+}
+
+/// The backward-Euler factors of one pair, η dt / (1 + η K dt), for sliding
+/// (η_tang, K = 1/m_i + 1/m_j + a_i²/I_i + a_j²/I_j) and for twisting and
+/// rolling (η_roll = η_twist, K = 1/I_i + 1/I_j). They depend on the step and
+/// the grains only, so the DEM computes them with its neighbour lists; the
+/// levers a are taken at touching (a_i = r_i), which differs from the lever at
+/// the overlap by δ/r ~ 1e-5: this changes the relaxation factor by as much,
+/// and momentum and angular momentum not at all.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DamperFactors {
+    pub sliding: f64,
+    pub rotation: f64,
+}
+
+impl DamperFactors {
+    /// For grains of radii `r_i`, `r_j` and inverse masses and moments of inertia
+    /// `(1/m, 1/I)` over the step `dt`.
+    pub fn new(law: &ContactLaw, k: &PairConstants, r: (f64, f64), inv_i: (f64, f64), inv_j: (f64, f64), dt: f64) -> Self {
+        let k_t = inv_i.0 + inv_j.0 + r.0 * r.0 * inv_i.1 + r.1 * r.1 * inv_j.1;
+        let eta_r = law.roll_twist_factor * k.r_red * k.r_red * law.tangential_damping;
+        DamperFactors { sliding: linear_factor(law.tangential_damping, k_t, dt), rotation: linear_factor(eta_r, inv_i.1 + inv_j.1, dt) }
+    }
+}
+
+/// Magnitude factor of a capped backward-Euler damper: the impulse is
+/// −u · `factor`, with |impulse| = min(`linear` |u|, cap dt), from the squares
+/// |u|² = `u2` and cap² = `cap2` (a square root only at the cap).
+/// Returns (factor, capped).
+#[inline(always)]
+fn impulse_factor(linear: f64, cap2: f64, dt: f64, u2: f64) -> (f64, bool) {
+    if linear * linear * u2 > cap2 * dt * dt {
+        (dt * (cap2 / u2).sqrt(), true)
+    } else {
+        (linear, false)
+    }
+}
+
+/// The sliding, twisting and rolling dampers of one touching pair over one
+/// step `dt`, in that order (each sees the velocities the previous one left).
+/// `d_vec` = x_j − x_i with |d_vec| = `d` > 0, `overlap` = r_i + r_j − d > 0;
+/// `f` the pair's factors for this `dt`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn relax_dampers(
+    law: &ContactLaw,
+    k: &PairConstants,
+    f: &DamperFactors,
+    d_vec: V3,
+    d: f64,
+    overlap: f64,
+    dt: f64,
+    bi: &mut Body,
+    bj: &mut Body,
+) -> Yield {
+    let inv_d = 1.0 / d;
+    let n = [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d];
+    let a_i = d * k.lever_i;
+    let a_j = d - a_i;
+    let mut y = Yield::default();
+    // The three dampers act in turn, each on the velocities the last one left.
+    // Their effects are tracked on the pair's relative motion and applied to
+    // the grains once at the end: the sliding impulse P (⊥ n̂) turns the relative
+    // spin by (a_i/I_i − a_j/I_j) n̂ × P, which has no twisting part; the
+    // twisting impulse (∥ n̂) has no rolling part.
+    let mut p = [0.0; 3];
+    let mut w_rel = [bi.w[0] - bj.w[0], bi.w[1] - bj.w[1], bi.w[2] - bj.w[2]];
+
+    // sliding, Eq. 26: the contact point's tangential velocity
+    let rel = [bi.v[0] - bj.v[0], bi.v[1] - bj.v[1], bi.v[2] - bj.v[2]];
+    let spin = [a_i * bi.w[0] + a_j * bj.w[0], a_i * bi.w[1] + a_j * bj.w[1], a_i * bi.w[2] + a_j * bj.w[2]];
+    let sc = cross(spin, n);
+    let v_c = [rel[0] + sc[0], rel[1] + sc[1], rel[2] + sc[2]];
+    let vn = dot(v_c, n);
+    let v_t = [v_c[0] - vn * n[0], v_c[1] - vn * n[1], v_c[2] - vn * n[2]];
+    let vt2 = dot(v_t, v_t);
+    let mut np = [0.0; 3];
+    if vt2 > 0.0 {
+        // an impulse P ⊥ n̂ at the contact changes v_t by K P
+        let cap = 0.5 * law.shear_modulus * k.r_red * overlap;
+        let (c, capped) = impulse_factor(f.sliding, cap * cap, dt, vt2);
+        y.sliding = capped;
+        p = [-c * v_t[0], -c * v_t[1], -c * v_t[2]];
+        np = cross(n, p);
+        let turn = a_i * bi.inv_inertia - a_j * bj.inv_inertia;
+        for c in 0..3 {
+            w_rel[c] += turn * np[c];
+        }
+    }
+
+    // twisting and rolling, Eqs. 28–29: an angular impulse L on i, −L on j
+    // changes the relative spin by (1/I_i + 1/I_j) L
+    let tw = dot(w_rel, n);
+    let mut l = [0.0; 3];
+    if tw != 0.0 {
+        // cap (G/3π) a³ with a² = δ r_red, squared: no root
+        let c = law.shear_modulus / (3.0 * std::f64::consts::PI) * k.r_red * overlap;
+        let (c, capped) = impulse_factor(f.rotation, c * c * k.r_red * overlap, dt, tw * tw);
+        y.twisting = capped;
+        l = [-c * tw * n[0], -c * tw * n[1], -c * tw * n[2]];
+    }
+    let w_ro = [w_rel[0] - tw * n[0], w_rel[1] - tw * n[1], w_rel[2] - tw * n[2]];
+    let ro2 = dot(w_ro, w_ro);
+    if ro2 > 0.0 {
+        let cap = 2.0 * k.f_adh(law) * law.critical_rolling_displacement;
+        let (c, capped) = impulse_factor(f.rotation, cap * cap, dt, ro2);
+        y.rolling = capped;
+        for c_ in 0..3 {
+            l[c_] -= c * w_ro[c_];
+        }
+    }
+    for c in 0..3 {
+        bi.v[c] += bi.inv_mass * p[c];
+        bj.v[c] -= bj.inv_mass * p[c];
+        bi.w[c] += bi.inv_inertia * (a_i * np[c] + l[c]);
+        bj.w[c] += bj.inv_inertia * (a_j * np[c] - l[c]);
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::contact::reduced_radius;
+
+    fn law() -> ContactLaw {
+        ContactLaw::new(&crate::Config::default())
+    }
+
+    fn grain(r: f64) -> (f64, f64) {
+        let m = 3000.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        (1.0 / m, 1.0 / (0.4 * m * r * r))
+    }
+
+    fn factors(l: &ContactLaw, k: &PairConstants, bi: &Body, bj: &Body, dt: f64) -> DamperFactors {
+        DamperFactors::new(l, k, (25e-6, 30e-6), (bi.inv_mass, bi.inv_inertia), (bj.inv_mass, bj.inv_inertia), dt)
+    }
+
+    /// A pair along x at overlap `ov`, radii 25 and 30 µm.
+    fn setup(ov: f64) -> (PairConstants, V3, f64, Body, Body) {
+        let (ri, rj) = (25e-6, 30e-6);
+        let d = ri + rj - ov;
+        let (mi, ii) = grain(ri);
+        let (mj, ij) = grain(rj);
+        let k = PairConstants::new(ri, rj);
+        (k, [d, 0.0, 0.0], d, Body { inv_mass: mi, inv_inertia: ii, ..Default::default() }, Body { inv_mass: mj, inv_inertia: ij, ..Default::default() })
+    }
+
+    fn momenta(b: &[Body; 2], x: [V3; 2]) -> (V3, V3) {
+        let mut p = [0.0; 3];
+        let mut l = [0.0; 3];
+        for (g, xg) in b.iter().zip(x) {
+            let m = 1.0 / g.inv_mass;
+            let c = cross(xg, g.v);
+            for k in 0..3 {
+                p[k] += m * g.v[k];
+                l[k] += m * c[k] + g.w[k] / g.inv_inertia;
+            }
+        }
+        (p, l)
+    }
+
+    fn energy(b: &[Body; 2]) -> f64 {
+        b.iter().map(|g| 0.5 * dot(g.v, g.v) / g.inv_mass + 0.5 * dot(g.w, g.w) / g.inv_inertia).sum()
+    }
+
+    #[test]
+    fn pure_sliding_relaxes_by_the_backward_euler_factor() {
+        let l = law();
+        let (k, dv, d, mut bi, mut bj) = setup(1e-9);
+        // translation only (no spin possible): K = 1/m_i + 1/m_j
+        bi.inv_inertia = 0.0;
+        bj.inv_inertia = 0.0;
+        bi.v = [0.0, 1e-4, 0.0]; // far below the cap
+        let dt = 1e-8;
+        let kt = bi.inv_mass + bj.inv_mass;
+        let y = relax_dampers(&l, &k, &factors(&l, &k, &bi, &bj, dt), dv, d, 1e-9, dt, &mut bi, &mut bj);
+        assert!(!y.any());
+        let u = bi.v[1] - bj.v[1];
+        let expect = 1e-4 / (1.0 + l.tangential_damping * kt * dt);
+        assert!((u / expect - 1.0).abs() < 1e-12, "{u} vs {expect}");
+        assert_eq!((bi.v[0], bj.v[0], bi.v[2]), (0.0, 0.0, 0.0), "no normal or out-of-plane change");
+    }
+
+    #[test]
+    fn sliding_with_spin_uses_the_contact_point_inertia() {
+        // rolling off: for unequal grains its impulse would move the contact point too
+        let l = ContactLaw { roll_twist_factor: 0.0, ..law() };
+        let (k, dv, d, mut bi, mut bj) = setup(1e-9);
+        bi.v = [0.0, 0.0, 2e-4];
+        let dt = 3e-9;
+        let (a_i, a_j) = (d * k.lever_i, d * (1.0 - k.lever_i));
+        let kt = bi.inv_mass + bj.inv_mass + a_i * a_i * bi.inv_inertia + a_j * a_j * bj.inv_inertia;
+        let f = factors(&l, &k, &bi, &bj, dt);
+        relax_dampers(&l, &k, &f, dv, d, 1e-9, dt, &mut bi, &mut bj);
+        // the contact point's tangential velocity after the step
+        let n = [1.0, 0.0, 0.0];
+        let spin = [a_i * bi.w[0] + a_j * bj.w[0], a_i * bi.w[1] + a_j * bj.w[1], a_i * bi.w[2] + a_j * bj.w[2]];
+        let vc = bi.v[2] - bj.v[2] + cross(spin, n)[2];
+        // the impulse f.sliding v_t changes v_t by the true contact-point inertia
+        let expect = 2e-4 * (1.0 - kt * f.sliding);
+        assert!((vc / expect - 1.0).abs() < 1e-9, "{vc} vs {expect}");
+        // which is the backward-Euler factor up to the lever taken at touching (δ/r)
+        assert!((expect / (2e-4 / (1.0 + l.tangential_damping * kt * dt)) - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn every_damper_conserves_momentum_angular_momentum_and_never_adds_energy() {
+        let l = law();
+        for (case, (v, w, dt)) in [
+            ([0.0, 1e-3, -2e-3], [[50.0, -30.0, 10.0], [-5.0, 20.0, 40.0]], 1e-9),
+            ([0.1, 2.0, -1.0], [[5e5, -3e5, 1e5], [-5e4, 2e5, 4e5]], 1e-8), // every damper at its cap
+            ([0.0, 1e-6, 0.0], [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], 1e-6),   // far past any explicit limit
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let (k, dv, d, mut bi, mut bj) = setup(2e-9);
+            bi.v = v;
+            bi.w = w[0];
+            bj.w = w[1];
+            let x = [[0.0; 3], dv];
+            let (p0, l0) = momenta(&[bi, bj], x);
+            let e0 = energy(&[bi, bj]);
+            let y = relax_dampers(&l, &k, &factors(&l, &k, &bi, &bj, dt), dv, d, 2e-9, dt, &mut bi, &mut bj);
+            let (p1, l1) = momenta(&[bi, bj], x);
+            let e1 = energy(&[bi, bj]);
+            let ps = 1e-12 * (dot(p0, p0).sqrt() + 1e-30);
+            let ls = 1e-12 * (dot(l0, l0).sqrt() + 1e-40);
+            for c in 0..3 {
+                assert!((p1[c] - p0[c]).abs() <= ps, "case {case}: momentum {p0:?} -> {p1:?}");
+                assert!((l1[c] - l0[c]).abs() <= ls, "case {case}: angular momentum {l0:?} -> {l1:?}");
+            }
+            assert!(e1 <= e0 * (1.0 + 1e-14), "case {case}: energy grew {e0} -> {e1}");
+            if case == 1 {
+                assert!(y.sliding && y.twisting && y.rolling, "case 1 should be at every cap: {y:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn at_its_cap_a_damper_removes_cap_times_dt_and_the_branches_meet() {
+        let l = law();
+        let (k, dv, d, mut bi, mut bj) = setup(1e-9);
+        bi.inv_inertia = 0.0;
+        bj.inv_inertia = 0.0;
+        let rr = reduced_radius(25e-6, 30e-6);
+        let cap = l.sliding_cap(rr, 1e-9);
+        let kt = bi.inv_mass + bj.inv_mass;
+        let dt = 1e-8;
+        // the speed at which the backward-Euler force equals the cap
+        let u_star = cap / l.tangential_damping * (1.0 + l.tangential_damping * kt * dt);
+        for (u, capped) in [(2.0 * u_star, true), (0.999 * u_star, false)] {
+            let (mut a, mut b) = (bi, bj);
+            a.v = [0.0, u, 0.0];
+            let y = relax_dampers(&l, &k, &factors(&l, &k, &a, &b, dt), dv, d, 1e-9, dt, &mut a, &mut b);
+            assert_eq!(y.sliding, capped);
+            let impulse = (u - a.v[1]) / a.inv_mass; // on i
+            if capped {
+                assert!((impulse / (cap * dt) - 1.0).abs() < 1e-12, "{impulse} vs {}", cap * dt);
+            } else {
+                assert!(impulse < cap * dt && impulse > 0.99 * cap * dt);
+            }
+        }
+    }
+
+    #[test]
+    fn twisting_and_rolling_relax_by_their_own_factors() {
+        let l = law();
+        let (k, dv, d, mut bi, mut bj) = setup(1e-9);
+        bi.inv_mass = 0.0;
+        bj.inv_mass = 0.0;
+        bj.inv_inertia = 0.0;
+        // twist about the normal (x) and roll about z, both slow (the rolling cap
+        // 2 F_adh ξ is reached at ~0.01 rad/s, the twisting cap at ~2 rad/s)
+        bi.w = [1.0, 0.0, 0.0];
+        let dt = 1e-8;
+        let eta = l.rotational_damping(k.r_red);
+        let y = relax_dampers(&l, &k, &factors(&l, &k, &bi, &bj, dt), dv, d, 1e-9, dt, &mut bi, &mut bj);
+        assert!(!y.any(), "{y:?} {bi:?}");
+        let expect = 1.0 / (1.0 + eta * bi.inv_inertia * dt);
+        assert!((bi.w[0] / expect - 1.0).abs() < 1e-12, "{} vs {expect}", bi.w[0]);
+        // rolling: grain i spins about z, pinned (no sliding response: inv_mass 0, and
+        // the lever spin makes a sliding velocity that the sliding damper takes first)
+        let (k, dv, d, mut bi, mut bj) = setup(1e-9);
+        bi.inv_mass = 0.0;
+        bj.inv_mass = 0.0;
+        bj.inv_inertia = 0.0;
+        bi.w = [0.0, 0.0, 1e-3];
+        let f = factors(&l, &k, &bi, &bj, dt);
+        let y = relax_dampers(&l, &k, &f, dv, d, 1e-9, dt, &mut bi, &mut bj);
+        assert!(!y.any(), "{y:?}");
+        let a_i = d * k.lever_i;
+        let after_sliding = 1e-3 * (1.0 - a_i * a_i * bi.inv_inertia * f.sliding);
+        let expect = after_sliding / (1.0 + eta * bi.inv_inertia * dt);
+        assert!((bi.w[2] / expect - 1.0).abs() < 1e-12, "{} vs {expect}", bi.w[2]);
+    }
+}
