@@ -83,6 +83,15 @@ enum What {
         #[arg(long, value_delimiter = ',', default_value = "1e-10,3e-10,1e-9,3e-9,1e-8,3e-8")]
         time_step_s: Vec<f64>,
     },
+    /// The checks of the DEM time step against dt (docs/validation.md): the
+    /// sticking speed of two 50 µm grains, restitution at 0.3, 1, 3 and 10 m/s,
+    /// the final overlap against δ_eq, the elastic energy error, the creep
+    /// speeds below the caps and the yield above them, each against its
+    /// value at the smallest step. Last line: JSON.
+    DemTimestep {
+        #[arg(long, value_delimiter = ',', default_value = "1e-10,3e-10,1e-9,2e-9,3e-9,5e-9,7e-9,1e-8,2e-8,5e-8")]
+        time_step_s: Vec<f64>,
+    },
     /// The many-grain DEM under a constant aerodynamic load (free-stream drag at
     /// the initial height on every grain): the loose draconid96 aggregate and a
     /// compacted one (close-packed ball, 12 contacts per inner grain).
@@ -235,6 +244,7 @@ fn main() {
             }
         }
         What::Dem { steps, repeat } => dem_bench(&cfg, steps, repeat),
+        What::DemTimestep { time_step_s } => dem_timestep_bench(&cfg, &time_step_s),
         What::Coupling { factors } => coupling_bench(&cfg, &args.common.run_dir, &factors),
         What::DsmcSphere { knudsen, domain_diameters, molecules, sample_flow_times, speed_m_s, gas_temperature_k, wall_temperature_k } => {
             if domain_diameters.len() != 1 && domain_diameters.len() != knudsen.len() {
@@ -401,6 +411,65 @@ fn ablation_accuracy(cfg: &dustball::Config, reference: &std::path::Path, rtols:
             );
         }
     }
+}
+
+fn dem_timestep_bench(cfg: &dustball::Config, steps: &[f64]) {
+    use dustball::dem::checks::{creep, restitution, sticking, Friction};
+    use dustball::dem::collide::{collide, Collision};
+    use dustball::dem::contact::ringl_urbassek::ContactLaw;
+    let law = ContactLaw::new(cfg);
+    let rho = cfg.material.grain_density_kg_m3;
+    let speeds = [0.3, 1.0, 3.0, 10.0];
+    let creeps = [
+        ("sliding creep", Friction::Sliding, 0.9),
+        ("twisting creep", Friction::Twisting, 0.9),
+        ("rolling creep", Friction::Rolling, 0.9),
+        ("sliding yield", Friction::Sliding, 1.1),
+        ("twisting yield", Friction::Twisting, 1.1),
+        ("rolling yield", Friction::Rolling, 1.1),
+    ];
+    let fmt = |r: &dustball::Result<f64>| match r {
+        Ok(v) => format!("{v:.6}"),
+        Err(_) => "unstable".into(),
+    };
+    let mut rows = vec![];
+    for &dt in steps {
+        let t0 = Instant::now();
+        let mut row = serde_json::Map::new();
+        row.insert("time_step_s".into(), dt.into());
+        let v = sticking(&law, rho, dt);
+        row.insert("sticking_speed_m_s".into(), v.as_ref().ok().copied().into());
+        let mut cells = vec![fmt(&v)];
+        for s in speeds {
+            let e = restitution(&law, rho, s, dt);
+            row.insert(format!("restitution_{s}_m_s"), e.as_ref().ok().copied().into());
+            cells.push(fmt(&e));
+        }
+        let base = Collision { speed_m_s: 0.1, ..dustball::dem::checks::head_on(50e-6, rho, 0.1, dt) };
+        let ov = collide(&law, &base).map(|o| o.final_overlap_m / o.equilibrium_overlap_m - 1.0);
+        row.insert("final_overlap_error".into(), ov.as_ref().ok().copied().into());
+        cells.push(ov.map(|x| format!("{x:.1e}")).unwrap_or_else(|_| "unstable".into()));
+        let mut elastic = law;
+        elastic.surface_energy = 0.0;
+        elastic.dissipation = 0.0;
+        for s in [1.0, 10.0] {
+            let e = collide(&elastic, &Collision { speed_m_s: s, ..base }).map(|o| o.kinetic_energy_ratio - 1.0);
+            row.insert(format!("elastic_energy_error_{s}_m_s"), e.as_ref().ok().copied().into());
+            cells.push(e.map(|x| format!("{x:.1e}")).unwrap_or_else(|_| "unstable".into()));
+        }
+        for (name, which, fraction) in creeps {
+            // creep over 4 µs: many relaxation times of every damper, and of the rolling
+            // grain's translation; yield over 0.4 µs, before the geometry changes
+            let span = if fraction < 1.0 { 4e-6 } else { 4e-7 };
+            let c = creep(&law, rho, 25e-6, which, fraction, dt, span).map(|(m, e)| m / e - 1.0);
+            row.insert(name.replace(' ', "_"), c.as_ref().ok().copied().into());
+            cells.push(c.map(|x| format!("{x:+.1e}")).unwrap_or_else(|_| "unstable".into()));
+        }
+        row.insert("wall_s".into(), t0.elapsed().as_secs_f64().into());
+        println!("| {dt:e} | {} |", cells.join(" | "));
+        rows.push(serde_json::Value::Object(row));
+    }
+    println!("{}", serde_json::json!({ "friction_integration": format!("{:?}", cfg.dem.friction_integration), "rows": rows }));
 }
 
 fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {

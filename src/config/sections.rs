@@ -323,7 +323,9 @@ impl Default for Radiation {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Dem {
-    /// dt_DEM, time step (s). Default 1e-9, Sect. 4.2.3.
+    /// dt_DEM, time step (s). Default 5e-9: the largest step that keeps the two-grain
+    /// checks within their tolerances with implicit friction (docs/validation.md);
+    /// the paper's 1e-9 (Sect. 4.2.3) for reference runs.
     pub time_step_s: f64,
     /// A (called D in Eq. 25), viscoelastic dissipation constant (s). Default 3.26e-7:
     /// the value that gives the critical sticking speed of 0.17 m/s for two 50 µm
@@ -355,7 +357,7 @@ pub enum FrictionIntegration {
 impl Default for Dem {
     fn default() -> Self {
         Dem {
-            time_step_s: 1e-9,
+            time_step_s: 5e-9,
             dissipation_s: 3.26e-7,
             tangential_damping_kg_s: 2.5e-2,
             roll_twist_damping_factor: 0.4,

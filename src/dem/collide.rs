@@ -171,6 +171,20 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
                 }
             }
             Some(r) => {
+                if max_overlap == 0.0 {
+                    // first contact: is the impact resolved? (as the many-grain DEM checks it)
+                    let k_h = k_pair.k_hertz(law);
+                    let vn = normal_speed(&x, &vh);
+                    let m_red = m[0] * m[1] / total;
+                    let steps = (5.0 * m_red * vn * vn / (4.0 * k_h)).powf(0.4) / (vn * dt);
+                    if vn > 0.0 && steps < super::system::MIN_COLLISION_STEPS {
+                        return Err(Error::Numerical(format!(
+                            "collision of grains 0 and 1 at {vn} m/s: time step {dt} s resolves it in only {steps:.1} steps \
+                             to the deepest overlap (at least {} are needed); reduce dem.time_step_s",
+                            super::system::MIN_COLLISION_STEPS
+                        )));
+                    }
+                }
                 max_overlap = max_overlap.max(r.overlap);
                 if !r.overlap.is_finite() || r.overlap > bound {
                     return Err(Error::Numerical(format!(

@@ -231,7 +231,15 @@ pub struct Dem {
     fric_dw: Vec<V3>,
     /// Velocity predicted for the end of the step (for the normal dissipation).
     v_pred: Vec<V3>,
+    /// A new contact of the last pair loop that the step resolves too coarsely:
+    /// (steps to its deepest overlap, i, j).
+    unresolved: Option<(f64, u32, u32)>,
 }
+
+/// Fewest steps to the deepest overlap of a new contact (an elastic Hertz
+/// estimate) that the step may take: below it the collision is not resolved
+/// (restitution off by tens of per cent; docs/validation.md) and the run stops.
+pub const MIN_COLLISION_STEPS: f64 = 6.0;
 
 /// A shared pointer into a per-grain array, written by the friction sweep at
 /// grain indices that no other pair of the same colour touches.
@@ -371,6 +379,7 @@ impl Dem {
             fric_dv: vec![[0.0; 3]; n],
             fric_dw: vec![[0.0; 3]; n],
             v_pred: grains.velocity.clone(),
+            unresolved: None,
             grains,
         };
         d.rebuild();
@@ -506,9 +515,18 @@ impl Dem {
         let implicit = law.implicit_friction();
         let v_pred = &self.v_pred;
         let v_stick = self.sticking_speed_m_s;
+        // a new contact is resolved by about δ_max / (v_n dt) steps to its deepest
+        // overlap, δ_max of an elastic Hertz impact: (5 m_red v_n² / (4 k_h))^(2/5)
+        let resolution = |k: &PairConstants, i: usize, j: usize, vn: f64| -> f64 {
+            let inv = g.inv_mass[i] + g.inv_mass[j];
+            match kick_dt {
+                Some(dt) if vn > 0.0 && inv > 0.0 => (5.0 * vn * vn / (4.0 * inv * k.k_hertz(law))).powf(0.4) / (vn * dt),
+                _ => f64::INFINITY,
+            }
+        };
         // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
         // returns the event and the overlap relative to r_red (0 without contact)
-        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64, bool) {
+        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64, bool, f64) {
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&g.position[i], &g.position[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -518,7 +536,7 @@ impl Dem {
                 *tj = [0.0; 3];
                 let ev = if p.in_contact { 3 } else { 0 };
                 p.in_contact = false;
-                return (ev, 0.0, false);
+                return (ev, 0.0, false, f64::INFINITY);
             }
             let d = dd.sqrt();
             let overlap = p.r_sum - d;
@@ -536,22 +554,26 @@ impl Dem {
                 let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
                 let f = normal_force_with(law, k, overlap, vn) / d;
                 o.force_i = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
-                return (new_contact(p, vn), overlap / k.r_red, false);
+                let ev = new_contact(p, vn);
+                let res = if ev > 0 { resolution(k, i, j, vn) } else { f64::INFINITY };
+                return (ev, overlap / k.r_red, false, res);
             }
             let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
             let v_rel = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
             let c = contact_with(law, k, d_vec, d, overlap, v_rel, g.angular_velocity[i], g.angular_velocity[j]);
-            let ev = new_contact(p, (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d);
+            let vn = (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d;
+            let ev = new_contact(p, vn);
+            let res = if ev > 0 { resolution(k, i, j, vn) } else { f64::INFINITY };
             o.force_i = c.force_i;
             o.torque_i = c.torque_i;
             *tj = c.torque_j;
-            (ev, overlap / k.r_red, c.sliding_capped || c.twisting_capped || c.rolling_capped)
+            (ev, overlap / k.r_red, c.sliding_capped || c.twisting_capped || c.rolling_capped, res)
         };
         // event counts are integers: their parallel sum is exact in any order;
         // the worst overlap (relative to r_red) is a max with ties to the lower
-        // pair index: also order independent
-        type Acc = ([u64; 4], f64, usize);
-        let tally = |mut a: Acc, (ev, rel, capped, k): (u8, f64, bool, usize)| {
+        // pair index: also order independent; so is the least-resolved new contact
+        type Acc = ([u64; 4], f64, usize, f64, usize);
+        let tally = |mut a: Acc, (ev, rel, capped, res, k): (u8, f64, bool, f64, usize)| {
             if ev > 0 {
                 a.0[ev as usize - 1] += 1;
             }
@@ -560,15 +582,20 @@ impl Dem {
                 a.1 = rel;
                 a.2 = k;
             }
+            if res < a.3 || (res == a.3 && k < a.4) {
+                a.3 = res;
+                a.4 = k;
+            }
             a
         };
         let merge = |a: Acc, b: Acc| -> Acc {
             let ([x0, x1, x2, x3], [y0, y1, y2, y3]) = (a.0, b.0);
             let w = if b.1 > a.1 || (b.1 == a.1 && b.2 < a.2) { (b.1, b.2) } else { (a.1, a.2) };
-            ([x0 + y0, x1 + y1, x2 + y2, x3 + y3], w.0, w.1)
+            let r = if b.3 < a.3 || (b.3 == a.3 && b.4 < a.4) { (b.3, b.4) } else { (a.3, a.4) };
+            ([x0 + y0, x1 + y1, x2 + y2, x3 + y3], w.0, w.1, r.0, r.1)
         };
-        let none: Acc = ([0; 4], 0.0, usize::MAX);
-        let ([sub, sup, broken, capped], worst, worst_k) = if self.parallel {
+        let none: Acc = ([0; 4], 0.0, usize::MAX, f64::INFINITY, usize::MAX);
+        let ([sub, sup, broken, capped], worst, worst_k, least_res, least_k) = if self.parallel {
             self.pairs
                 .par_iter_mut()
                 .zip(self.consts.par_iter())
@@ -577,8 +604,8 @@ impl Dem {
                 .enumerate()
                 .with_min_len(CHUNK)
                 .fold(|| none, |a, (idx, (((p, k), o), tj))| {
-                    let (ev, rel, capped) = eval(p, k, o, tj);
-                    tally(a, (ev, rel, capped, idx))
+                    let (ev, rel, capped, res) = eval(p, k, o, tj);
+                    tally(a, (ev, rel, capped, res, idx))
                 })
                 .reduce(|| none, merge)
         } else {
@@ -586,12 +613,16 @@ impl Dem {
             for (idx, (((p, k), o), tj)) in
                 self.pairs.iter_mut().zip(self.consts.iter()).zip(self.out.iter_mut()).zip(self.out_torque_j.iter_mut()).enumerate()
             {
-                let (ev, rel, capped) = eval(p, k, o, tj);
-                a = tally(a, (ev, rel, capped, idx));
+                let (ev, rel, capped, res) = eval(p, k, o, tj);
+                a = tally(a, (ev, rel, capped, res, idx));
             }
             a
         };
         self.worst = if worst > 0.0 { (worst, self.pairs[worst_k].i, self.pairs[worst_k].j) } else { (0.0, 0, 0) };
+        if least_res < MIN_COLLISION_STEPS {
+            let p = &self.pairs[least_k];
+            self.unresolved = Some((least_res, p.i, p.j));
+        }
         self.counters.bonds_formed += sub + sup;
         self.counters.subcritical_collisions += sub;
         self.counters.supercritical_collisions += sup;
@@ -993,6 +1024,19 @@ impl Dem {
         self.compute_forces(Some(dt));
         self.time_s += dt;
         self.counters.steps += 1;
+        if let Some((steps, i, j)) = self.unresolved.take() {
+            let g = &self.grains;
+            let (a, b) = (i as usize, j as usize);
+            let rel = [0, 1, 2].map(|k| g.velocity[a][k] - g.velocity[b][k]);
+            return Err(Error::Numerical(format!(
+                "DEM step {} (t = {} s, time step {} s): grains {i} and {j} collide at {:.3} m/s, which the step resolves \
+                 in only {steps:.1} steps to the deepest overlap (at least {MIN_COLLISION_STEPS} are needed); reduce dem.time_step_s",
+                self.counters.steps,
+                self.time_s,
+                dt,
+                (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]).sqrt()
+            )));
+        }
         if self.counters.steps % self.check_interval == 0 {
             let t = std::time::Instant::now();
             let r = self.check();
