@@ -458,9 +458,9 @@ fn dem_timestep_bench(cfg: &dustball::Config, steps: &[f64]) {
             cells.push(e.map(|x| format!("{x:.1e}")).unwrap_or_else(|_| "unstable".into()));
         }
         for (name, which, fraction) in creeps {
-            // creep over 4 µs: many relaxation times of every damper, and of the rolling
-            // grain's translation; yield over 0.4 µs, before the geometry changes
-            let span = if fraction < 1.0 { 4e-6 } else { 4e-7 };
+            // 4 µs: many relaxation times of every damper, and of the rolling grain's
+            // translation; a yielding slide over 0.4 µs, before it has moved the bond
+            let span = if fraction > 1.0 && which == Friction::Sliding { 4e-7 } else { 4e-6 };
             let c = creep(&law, rho, 25e-6, which, fraction, dt, span).map(|(m, e)| m / e - 1.0);
             row.insert(name.replace(' ', "_"), c.as_ref().ok().copied().into());
             cells.push(c.map(|x| format!("{x:+.1e}")).unwrap_or_else(|_| "unstable".into()));
@@ -517,12 +517,17 @@ fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
     let n = pos.len();
     let mut dense = Grains::new(pos, vec![r; n], cfg.material.grain_density_kg_m3);
     load(&mut dense);
-    println!("| aggregate | grains | contacts per grain | threads | steps | wall time (s) | grain-steps per second | per core |");
-    println!("|---|---|---|---|---|---|---|---|");
-    for (name, g) in [
-        ("draconid96 (loose, porosity 0.90), build order", &random_order),
-        ("draconid96 (loose, porosity 0.90), Morton order", &loose),
-        ("close-packed ball", &dense),
+    let dt = cfg.dem.time_step_s;
+    println!(
+        "| aggregate | grains | contacts per grain | threads | steps | wall time (s) | grain-steps per second | per core | flight per wall second (µs/s) at dt = {dt:e} s, {:?} friction |",
+        cfg.dem.friction_integration
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut cases = vec![];
+    for (name, key, g) in [
+        ("draconid96 (loose, porosity 0.90), build order", "draconid96-build-order", &random_order),
+        ("draconid96 (loose, porosity 0.90), Morton order", "draconid96", &loose),
+        ("close-packed ball", "close-packed-ball", &dense),
     ] {
         let mut base = 0.0;
         for threads in [1, 2] {
@@ -542,14 +547,22 @@ fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
             if threads == 1 {
                 base = rate;
             }
+            let flight = dt * steps as f64 / wall;
             println!(
-                "| {name} | {} | {contacts_per_grain:.2} | {threads} | {steps} | {wall:.3} | {rate:.3e} | {:.3e} (speed-up {:.2}) |",
+                "| {name} | {} | {contacts_per_grain:.2} | {threads} | {steps} | {wall:.3} | {rate:.3e} | {:.3e} (speed-up {:.2}) | {:.3} |",
                 g.len(),
                 rate / threads as f64,
-                rate / base
+                rate / base,
+                flight * 1e6
             );
+            cases.push(serde_json::json!({
+                "name": key, "grains": g.len(), "contacts_per_grain": contacts_per_grain, "threads": threads,
+                "time_step_s": dt, "friction_integration": format!("{:?}", cfg.dem.friction_integration),
+                "steps": steps, "wall_s": wall, "grain_steps_per_s": rate, "flight_s_per_wall_s": flight,
+            }));
         }
     }
+    println!("{}", serde_json::json!({ "cases": cases }));
 }
 
 fn flow_bench(cfg: &dustball::Config, height_m: f64, counts: &[u64], reference: u64) {

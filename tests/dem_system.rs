@@ -70,6 +70,17 @@ fn the_parallel_force_loop_gives_the_serial_result() {
 
 #[test]
 fn storing_the_grains_in_morton_order_changes_only_the_rounding() {
+    // explicit friction: every force is a function of the state, so the order of
+    // the grains changes only the summation order
+    let explicit = ContactLaw { friction_integration: dustball::config::FrictionIntegration::Explicit, ..law() };
+    morton_order_changes_positions_by_at_most(explicit, 1e-9);
+    // implicit friction sweeps the pairs in an order that follows the storage
+    // order (Gauss–Seidel): another order is another splitting, which moves the
+    // grains by a relative 4e-5 of their displacement over 500 steps (measured)
+    morton_order_changes_positions_by_at_most(law(), 1e-3);
+}
+
+fn morton_order_changes_positions_by_at_most(law: ContactLaw, tolerance: f64) {
     let mut g = small_aggregate(1.35e-6, 2);
     for f in g.external_force.iter_mut() {
         *f = [3e-7, 1e-8, 0.0];
@@ -79,8 +90,8 @@ fn storing_the_grains_in_morton_order_changes_only_the_rounding() {
     let mut sorted = order.clone();
     sorted.sort_unstable();
     assert_eq!(sorted, (0..g.len()).collect::<Vec<_>>(), "not a permutation");
-    let mut a = Dem::new(law(), g.clone(), 1e-9, 0.17);
-    let mut b = Dem::new(law(), g.permuted(&order), 1e-9, 0.17);
+    let mut a = Dem::new(law, g.clone(), 1e-9, 0.17);
+    let mut b = Dem::new(law, g.permuted(&order), 1e-9, 0.17);
     a.run(500).unwrap();
     b.run(500).unwrap();
     assert_eq!(a.counters, b.counters);
@@ -91,7 +102,7 @@ fn storing_the_grains_in_morton_order_changes_only_the_rounding() {
     for (k, &i) in order.iter().enumerate() {
         for d in 0..3 {
             let diff = (a.grains.position[i][d] - b.grains.position[k][d]).abs();
-            assert!(diff <= 1e-9 * moved + 1e-18, "grain {i}: {diff:e} of a displacement {moved:e}");
+            assert!(diff <= tolerance * moved + 1e-18, "grain {i}: {diff:e} of a displacement {moved:e}");
         }
     }
 }
