@@ -279,7 +279,7 @@ pub fn edge_colours(n_grains: usize, pairs: &[(u32, u32)]) -> Vec<u8> {
         .collect()
 }
 
-/// The items `0..colour.len()` selected by `keep`, grouped by `group(k)` and
+/// The items `k` of `0..colour.len()` for which `group(k)` is some group, by group and
 /// within a group ordered by (colour, index); with the start of each group.
 fn grouped_by_colour(colour: &[u8], groups: usize, group: &dyn Fn(usize) -> Option<usize>) -> (Vec<u32>, Vec<u32>) {
     let mut start = vec![0u32; groups + 1];
@@ -933,8 +933,8 @@ impl Dem {
                 return 0;
             }
             // SAFETY: i ≠ j, and no pair swept at the same time touches grain i or j (the
-            // blocks share no grain; within a colour class no two pairs share one)
-            // (colour_pairs), so these are the only references to their entries now
+            // blocks share no grain; within a colour class no two pairs share one:
+            // edge_colours), so these are the only references to their entries now
             let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
             let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
             let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
