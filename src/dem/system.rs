@@ -824,9 +824,15 @@ impl Dem {
                 *dv = *v;
                 *dw = *w;
             };
-            let it = g.velocity.par_iter_mut().zip(g.angular_velocity.par_iter_mut()).zip(self.fric_dv.par_iter_mut()).zip(self.fric_dw.par_iter_mut());
             if parallel {
-                it.enumerate().with_min_len(CHUNK).for_each(|(i, x)| kick(i, x));
+                g.velocity
+                    .par_iter_mut()
+                    .zip(g.angular_velocity.par_iter_mut())
+                    .zip(self.fric_dv.par_iter_mut())
+                    .zip(self.fric_dw.par_iter_mut())
+                    .enumerate()
+                    .with_min_len(CHUNK)
+                    .for_each(|(i, x)| kick(i, x));
             } else {
                 for (i, x) in g.velocity.iter_mut().zip(g.angular_velocity.iter_mut()).zip(self.fric_dv.iter_mut()).zip(self.fric_dw.iter_mut()).enumerate() {
                     kick(i, x);

@@ -36,6 +36,12 @@ pub fn mat_mul(a: &M3, b: &M3) -> M3 {
     c
 }
 
+/// a · b.
+#[inline]
+pub fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
 /// a × b.
 #[inline]
 pub fn cross(a: V3, b: V3) -> V3 {

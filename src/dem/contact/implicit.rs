@@ -24,17 +24,7 @@
 //! round-off and the kinetic energy never grows (tests below).
 
 use super::ringl_urbassek::{ContactLaw, PairConstants};
-
-type V3 = [f64; 3];
-
-#[inline]
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
+use crate::geometry::vec3::{cross, dot, V3};
 
 /// One grain as the damper step sees it: velocity, angular velocity and its
 /// inverse mass and moment of inertia (0 for a grain held fixed).
