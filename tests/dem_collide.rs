@@ -76,16 +76,33 @@ fn a_stuck_pair_relaxes_to_the_equilibrium_overlap() {
     assert!(o.kinetic_energy_ratio < 1e-12);
 }
 
+/// The sticking speed against an independent reference: the two-grain ODE
+/// of Eq. 25 integrated by scipy (tests/reference/sticking_speed.json, from
+/// tests/reference/sticking_speed.py). At dt → 0 the DEM must reach it; at the
+/// default step it must be within the 1 % of docs/validation.md.
 #[test]
-fn default_a_sticks_two_50_um_grains_below_0_17_m_s() {
+fn default_a_sticks_two_50_um_grains_at_the_ode_speed() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/sticking_speed.json")).unwrap();
+    let reference: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cfg = Config::default();
-    let v = sticking_speed(&ContactLaw::new(&cfg), &pair(0.1, cfg.dem.time_step_s), 1e-4).unwrap();
-    assert!((v / 0.17 - 1.0).abs() < 0.05, "sticking speed {v}");
-    // the paper's A = 3e-7 s gives a lower speed with Eq. 25 as written
-    let mut paper = cfg.clone();
-    paper.dem.dissipation_s = 3e-7;
-    let vp = sticking_speed(&ContactLaw::new(&paper), &pair(0.1, cfg.dem.time_step_s), 1e-4).unwrap();
-    assert!((vp - 0.1333).abs() < 0.002, "paper's A: {vp}");
+    assert_eq!(cfg.dem.time_step_s, 5e-9);
+    let cases = reference["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for case in cases {
+        let a = case["dissipation_s"].as_f64().unwrap();
+        let exact = case["sticking_speed_m_s"].as_f64().unwrap();
+        let mut c = cfg.clone();
+        c.dem.dissipation_s = a;
+        let law = ContactLaw::new(&c);
+        let fine = sticking_speed(&law, &pair(0.1, 1e-10), 1e-5).unwrap();
+        let default = sticking_speed(&law, &pair(0.1, cfg.dem.time_step_s), 1e-5).unwrap();
+        eprintln!("A = {a:e}: ODE {exact:.6}, dt 1e-10 {fine:.6} ({:+.4} %), default {default:.6} ({:+.3} %)",
+            100.0 * (fine / exact - 1.0), 100.0 * (default / exact - 1.0));
+        assert!((fine / exact - 1.0).abs() < 1e-4, "A = {a}: {fine} at dt = 1e-10 s against the ODE's {exact}");
+        assert!((default / exact - 1.0).abs() < 0.01, "A = {a}: {default} at the default step against the ODE's {exact}");
+    }
+    // the default A meets the paper's 0.17 m/s within 1 %
+    assert!((cases[0]["sticking_speed_m_s"].as_f64().unwrap() / 0.17 - 1.0).abs() < 0.01);
     // and the sticking speed grows with A
     let mut last = 0.0;
     for a in [1e-10, 1e-9, 1e-8, 1e-7, 3e-7] {
@@ -120,7 +137,7 @@ fn the_stability_limit_of_the_time_step_is_found_and_beyond_it_detected() {
     // a 10 m/s elastic head-on collision of 50 µm grains: the largest stable step
     // of the ladder, and the next one, which must be reported as unstable
     let law = elastic();
-    let ladder = [1e-10, 2e-10, 5e-10, 1e-9, 2e-9, 5e-9, 1e-8, 2e-8, 5e-8];
+    let ladder = [1e-10, 2e-10, 5e-10, 1e-9, 2e-9, 5e-9, 7e-9, 1e-8, 2e-8, 5e-8];
     let mut largest_stable = None;
     for (k, &dt) in ladder.iter().enumerate() {
         match collide(&law, &pair(10.0, dt)) {
@@ -139,4 +156,11 @@ fn the_stability_limit_of_the_time_step_is_found_and_beyond_it_detected() {
     let k = largest_stable.expect("the smallest step is stable");
     assert!(k + 1 < ladder.len(), "no unstable step found on the ladder");
     eprintln!("largest stable step {:e} s, unstable at {:e} s", ladder[k], ladder[k + 1]);
+    // docs/validation.md: stable at the default 5e-9 s, reported from 7e-9 s
+    // (fewer than 6 steps to the deepest overlap)
+    assert_eq!((ladder[k], ladder[k + 1]), (5e-9, 7e-9));
+    // and every larger step is reported too, none silently accepted
+    for &dt in &ladder[k + 1..] {
+        assert!(collide(&law, &pair(10.0, dt)).is_err(), "dt = {dt:e} accepted");
+    }
 }

@@ -3,6 +3,7 @@
 //! rates, and agreement with the free-molecular solver at a large Knudsen number.
 
 use dustball::constants::BOLTZMANN;
+use std::f64::consts::PI;
 use dustball::flow::dsmc::collision::{collide, ntc_cell, sigma_g_max_guess, Molecule, Vhs};
 use dustball::flow::maxwell::{normal_pair, rotational_energy};
 use rand::SeedableRng;
@@ -129,7 +130,20 @@ fn a_translational_anisotropy_relaxes_at_the_viscous_rate() {
 }
 
 /// Rotation started cold relaxes towards the translational temperature at
-/// the rate of the Larsen–Borgnakke exchange (`Vhs::rotational_relaxation_rate`).
+/// the rate of the Larsen–Borgnakke exchange.
+///
+/// The expected rate is written out here, not taken from the code: Landau–
+/// Teller relaxation d(T_tr − T_rot)/dt = −(5/3)(T_tr − T_rot)/τ, with
+/// 1/τ = (ν/Z) × ζ_t/(ζ_t + 1): ν is Bird's VHS collision frequency (Eq.
+/// 4.64, N2 of Table A1), a molecule is offered the exchange with probability
+/// 1/Z per collision, and an LB sample with two rotational degrees of freedom
+/// gives it, on average, the fraction 1/(ζ_t + 1) of the pair's ζ_t kT + E_rot
+/// (the Borgnakke–Larsen distribution for ζ_r = 2: a Beta(1, ζ_t) fraction of
+/// the pair energy), i.e. it moves ζ_t/(ζ_t + 1) of the way to
+/// kT. That last factor is derived for this procedure (it is not a published
+/// constant): the configured Z = 5 is a probability per collision, and the
+/// continuum rotational collision number it stands for is Z(1 + 1/ζ_t) = 7.8
+/// (docs/model.md).
 #[test]
 fn rotation_relaxes_at_the_larsen_borgnakke_rate() {
     let sp = Vhs::n2();
@@ -142,6 +156,11 @@ fn rotation_relaxes_at_the_larsen_borgnakke_rate() {
     let mut g = gas(&sp, n_sim, [t0; 3], 0.8 * t0, 7);
     let t_eq = (3.0 * t0 + 2.0 * 0.8 * t0) / 5.0;
     let rate = sp.rotational_relaxation_rate(n_real, t_eq);
+    let (d_ref, t_ref, w, z) = (4.17e-10, 273.0, 0.74, 5.0);
+    let nu = 4.0 * d_ref * d_ref * n_real * (PI * BOLTZMANN * t_ref / sp.mass_kg).sqrt() * (t_eq / t_ref).powf(1.0 - w);
+    let zeta_t = 2.5 - w;
+    let written_out = 5.0 / 3.0 * nu / z * zeta_t / (zeta_t + 1.0);
+    assert!((rate / written_out - 1.0).abs() < 1e-12, "{rate} vs {written_out}");
     let dt = 0.02 / rate;
     let mut sgmax = sigma_g_max_guess(&sp, t0);
     let mut rem = 0.0;
@@ -172,9 +191,20 @@ fn vhs_n2_has_the_right_viscosity_and_mean_free_path() {
     let sp = Vhs::n2();
     // Bird's VHS N2 reproduces μ(273 K) = 1.656e-5 Pa s
     assert!((sp.viscosity(273.0) / 1.656e-5 - 1.0).abs() < 0.01, "{}", sp.viscosity(273.0));
-    // at 100 km (n ≈ 1.2e19 m⁻³, T ≈ 195 K) λ is of order 10 cm (the paper: 14 cm)
-    let lam = sp.mean_free_path(1.2e19, 195.0);
-    assert!(lam > 0.05 && lam < 0.3, "{lam}");
+    // Bird (1994) Table A1 for N2: d_ref = 4.17e-10 m at T_ref = 273 K, ω = 0.74
+    assert_eq!((sp.reference_diameter_m, sp.reference_temperature_K, sp.viscosity_index), (4.17e-10, 273.0, 0.74));
+    let (d, t_ref, w, m) = (4.17e-10, 273.0, 0.74, sp.mass_kg);
+    for (n, t) in [(2.6867805e25, 273.0), (1.2e19, 195.0), (5e17, 900.0)] {
+        let lam = sp.mean_free_path(n, t);
+        // Bird Eq. 4.65: λ = (T/T_ref)^(ω−1/2) / (√2 π d_ref² n)
+        let bird_465 = (t / t_ref).powf(w - 0.5) / (2f64.sqrt() * PI * d * d * n);
+        assert!((lam / bird_465 - 1.0).abs() < 1e-12, "n {n}, T {t}: {lam} vs Bird 4.65 {bird_465}");
+        // Bird Eq. 4.52, from the viscosity: λ = 2(7−2ω)(5−2ω) μ / (15 n (2π m k T)^½)
+        let bird_452 = 2.0 * (7.0 - 2.0 * w) * (5.0 - 2.0 * w) * sp.viscosity(t) / (15.0 * n * (2.0 * PI * m * BOLTZMANN * t).sqrt());
+        assert!((lam / bird_452 - 1.0).abs() < 1e-12, "n {n}, T {t}: {lam} vs Bird 4.52 {bird_452}");
+    }
+    // (at n = 1.2e19 m⁻³, T = 195 K, near 100 km, this is 9.95 cm; the paper
+    // quotes 14 cm at 100 km for its own atmosphere)
 }
 
 /// At Kn = λ∞/D ≈ 1000 the gas hardly collides: DSMC and the collisionless
@@ -239,6 +269,44 @@ fn auto_chooses_by_the_knudsen_number_of_the_meteoroid() {
         assert_eq!(c.solver, if kn < 10.0 { FlowSolver::Dsmc } else { FlowSolver::FreeMolecular }, "Kn {kn}");
         assert!((c.estimated_collision_error * kn / COLLISION_DRAG_COEFFICIENT - 1.0).abs() < 1e-6);
     }
+}
+
+/// The coefficient of the "auto" error estimate against its source: the
+/// DSMC−free-molecular drag differences measured on a sphere and tabulated in
+/// docs/validation.md (M = 4, 6 and 22.7; `dustball-bench dsmc-validation`).
+/// Over 1 ≤ Kn ≤ 10, where "auto" switches, Kn × |ΔC_D/C_D| must stay below
+/// the coefficient at every measured point, and the coefficient must not be
+/// a loose bound (at most 1.5 times the largest measured value).
+#[test]
+fn the_auto_error_coefficient_bounds_the_measured_collision_effect() {
+    use dustball::flow::COLLISION_DRAG_COEFFICIENT;
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/validation.md")).unwrap();
+    let mut measured = Vec::new();
+    let mut column = None;
+    for line in doc.lines() {
+        if line.starts_with("| Kn |") {
+            column = line.split('|').position(|c| c.contains("ΔC_D vs free-molecular"));
+            continue;
+        }
+        if !line.starts_with('|') {
+            column = None;
+            continue;
+        }
+        let (Some(k), cells) = (column, line.split('|').collect::<Vec<_>>()) else { continue };
+        let Ok(kn) = cells[1].trim().parse::<f64>() else { continue };
+        // "−6.0 ± 0.4 %": the central value, with the typographic minus
+        let v = cells[k].split('±').next().unwrap().trim().replace('−', "-").replace('+', "");
+        let dcd: f64 = v.parse::<f64>().unwrap() / 100.0;
+        if (1.0..=10.0).contains(&kn) {
+            measured.push((kn, dcd));
+        }
+    }
+    assert!(measured.len() >= 9, "the three DSMC sphere tables: {measured:?}");
+    let largest = measured.iter().map(|(kn, d)| kn * d.abs()).fold(0.0, f64::max);
+    for (kn, d) in &measured {
+        assert!(kn * d.abs() <= COLLISION_DRAG_COEFFICIENT, "Kn {kn}: Kn·|ΔC_D/C_D| = {}", kn * d.abs());
+    }
+    assert!(COLLISION_DRAG_COEFFICIENT <= 1.5 * largest, "coefficient {COLLISION_DRAG_COEFFICIENT} against largest {largest}");
 }
 
 /// Sub-cells: as fine as the local mean free path asks, as coarse as the

@@ -157,9 +157,10 @@ fn a_grain_leaving_the_domain_is_handed_over_once() {
 }
 
 /// The heat balance runs on its own step (`thermal.step_s`), apart from the
-/// mechanics' 1 ms transient step: heat steps of 1, 5 and 20 ms over 0.2 s of
-/// rigid flight near 118 km (fast heating, ~0.1 s time constant) give grain
-/// temperatures within 3 % of the heating itself, converging at first order.
+/// mechanics' 1 ms transient step: heat steps of 1, 5, 10 (the default) and
+/// 20 ms over 0.2 s of rigid flight near 118 km (fast heating, ~0.1 s time
+/// constant, a 135 K rise) give grain temperatures within 1 %, 2 % and 3 % of
+/// the rise of the 1 ms result (docs/validation.md), converging at first order.
 #[test]
 fn the_heat_step_splitting_does_not_change_the_result() {
     let temps = |heat_dt: f64| {
@@ -176,25 +177,36 @@ fn the_heat_step_splitting_does_not_change_the_result() {
         t.sort_by_key(|p| p.0);
         (t, s.time_s)
     };
+    assert_eq!(Config::default().thermal.step_s, 10e-3);
     let (a, ta) = temps(1e-3);
     let (b, tb) = temps(5e-3);
+    let (d, td) = temps(10e-3);
     let (c, tc) = temps(20e-3);
-    assert!(ta == tb && tb == tc, "same flight: {ta} {tb} {tc}");
+    assert!(ta == tb && tb == tc && tc == td, "same flight: {ta} {tb} {td} {tc}");
     let t0 = 278.4;
     let rise: f64 = a.iter().map(|p| p.1 - t0).sum::<f64>() / a.len() as f64;
-    assert!(rise > 50.0, "heated by {rise} K");
+    assert!(rise > 100.0, "heated by {rise} K");
     let diff = |x: &[(u32, f64)], y: &[(u32, f64)]| x.iter().zip(y).map(|(p, q)| (p.1 - q.1).abs()).fold(0.0, f64::max);
-    let (dab, dac) = (diff(&a, &b), diff(&a, &c));
+    let (dab, dad, dac) = (diff(&a, &b), diff(&a, &d), diff(&a, &c));
+    eprintln!("heat step 5 ms: {dab:.3} K, 10 ms: {dad:.3} K, 20 ms: {dac:.3} K of a {rise:.1} K rise");
     assert!(dab < 0.01 * rise, "1 ms vs 5 ms: {dab} K of {rise} K");
+    assert!(dad < 0.02 * rise, "1 ms vs 10 ms (the default): {dad} K of {rise} K");
     assert!(dac < 0.03 * rise, "1 ms vs 20 ms: {dac} K of {rise} K");
-    // first order: from 5 to 20 ms (errors against 1 ms: 4 and 19 units) the error grows ~4.75×
-    let ratio = dac / dab;
-    assert!(ratio > 3.0 && ratio < 7.0, "error ratio {ratio}");
-    eprintln!("heat step 5 ms: {dab:.3} K, 20 ms: {dac:.3} K of a {rise:.1} K rise");
+    // first order: errors against 1 ms grow as (dt − 1 ms): 4, 9 and 19 units
+    for (err, units) in [(dad, 9.0), (dac, 19.0)] {
+        let ratio = err / dab / (units / 4.0);
+        assert!(ratio > 0.7 && ratio < 1.4, "error ratio {ratio} of first order");
+    }
 }
 
+/// The stage binary Cargo built for this test run (never a stale one from an
+/// earlier build lying in target/).
 fn bin(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/release").join(name)
+    PathBuf::from(match name {
+        "dustball-aggregate" => env!("CARGO_BIN_EXE_dustball-aggregate"),
+        "dustball-entry" => env!("CARGO_BIN_EXE_dustball-entry"),
+        other => panic!("no stage {other}"),
+    })
 }
 
 fn tmp(name: &str) -> PathBuf {
@@ -259,19 +271,19 @@ fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
 }
 
 /// SIGKILL part way, `--resume`, and the outputs equal those of an
-/// uninterrupted run (wall times aside).
-#[test]
-fn a_killed_run_resumes_to_the_same_result() {
-    let whole = tmp("whole");
-    let killed = tmp("killed");
+/// uninterrupted run (wall times aside), bit for bit. `extra` is appended to
+/// the scene's settings (a later `--set` wins).
+fn killed_run_resumes_to_the_same_result(name: &str, extra: &[&str]) -> PathBuf {
+    let whole = tmp(&format!("{name}-whole"));
+    let killed = tmp(&format!("{name}-killed"));
     for d in [&whole, &killed] {
         let st = stage("dustball-aggregate", d, &[]).output().unwrap();
         assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     }
-    let st = stage("dustball-entry", &whole, &[]).output().unwrap();
+    let st = stage("dustball-entry", &whole, extra).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let ckpt = killed.join("entry_checkpoint.bin");
-    let mut child = stage("dustball-entry", &killed, &[]).stdout(std::process::Stdio::null()).spawn().unwrap();
+    let mut child = stage("dustball-entry", &killed, extra).stdout(std::process::Stdio::null()).spawn().unwrap();
     // wait for a few checkpoints, then kill
     let t0 = std::time::Instant::now();
     let mut seen = 0;
@@ -288,25 +300,68 @@ fn a_killed_run_resumes_to_the_same_result() {
     }
     let _ = child.kill(); // SIGKILL
     let status = child.wait().unwrap();
-    assert!(!status.success(), "the run ended before it was killed: make the scene longer");
+    assert!(!status.success(), "{name}: the run ended before it was killed: make the scene longer");
     assert!(ckpt.exists());
-    let st = stage("dustball-entry", &killed, &["--resume"]).output().unwrap();
+    let mut resume: Vec<&str> = extra.to_vec();
+    resume.push("--resume");
+    let st = stage("dustball-entry", &killed, &resume).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let out = String::from_utf8_lossy(&st.stdout);
     assert!(out.contains("\"resumed\": true"), "{out}");
+    assert_same_tables(&whole, &killed, name);
+    killed
+}
+
+/// Every column of separated.parquet and entry_history.parquet equal bit for
+/// bit (NaN = NaN), wall times aside.
+fn assert_same_tables(a_dir: &Path, b_dir: &Path, what: &str) {
     for f in ["separated.parquet", "entry_history.parquet"] {
-        let (a, b) = (table(&whole.join(f)), table(&killed.join(f)));
+        let (a, b) = (table(&a_dir.join(f)), table(&b_dir.join(f)));
         assert_eq!(a.len(), b.len());
         for ((na, va), (nb, vb)) in a.iter().zip(&b) {
             assert_eq!(na, nb);
-            assert_eq!(va.len(), vb.len(), "{f}: {na} rows");
+            assert_eq!(va.len(), vb.len(), "{what}: {f}: {na} rows");
             for (x, y) in va.iter().zip(vb) {
-                assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{f}: {na}: {x} vs {y}");
+                assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "{what}: {f}: {na}: {x} vs {y}");
             }
         }
     }
+}
+
+#[test]
+fn a_killed_dem_run_resumes_to_the_same_result() {
+    let killed = killed_run_resumes_to_the_same_result("dem", &[]);
     // resuming without a checkpoint is a clear input error
     let st = stage("dustball-entry", &killed, &["--resume"]).output().unwrap();
     assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("entry_checkpoint.bin"));
+}
+
+/// The default mechanics' path, the rigid body, resumes bit for bit too.
+#[test]
+fn a_killed_rigid_run_resumes_to_the_same_result() {
+    killed_run_resumes_to_the_same_result(
+        "rigid",
+        &["--set", "coupling.mechanics=\"rigid\"", "--set", "entry.min_height_m=125e3", "--set", "entry.snapshot_interval_s=0.05"],
+    );
+}
+
+
+/// docs/model.md: the same bits for any thread count. The coupled stage (DEM
+/// mechanics, so the flow, the view factors, the DEM's parallel sweeps and
+/// the heat all run) with 1 and with 3 threads.
+#[test]
+fn the_coupled_stage_gives_the_same_bits_for_any_thread_count() {
+    let dirs: Vec<PathBuf> = ["1", "3"]
+        .iter()
+        .map(|threads| {
+            let d = tmp(&format!("threads-{threads}"));
+            for exe in ["dustball-aggregate", "dustball-entry"] {
+                let st = stage(exe, &d, &[]).env("RAYON_NUM_THREADS", threads).output().unwrap();
+                assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+            }
+            d
+        })
+        .collect();
+    assert_same_tables(&dirs[0], &dirs[1], "1 against 3 threads");
 }

@@ -52,22 +52,30 @@ fn reciprocity_and_closure_within_the_statistical_error() {
     let rays = 200_000;
     let vf = view_factors(&grid, rays, 7);
     let area: Vec<f64> = r.iter().map(|x| 4.0 * PI * x * x).collect();
-    let (mut pairs, mut outside3) = (0, 0);
-    let mut worst: f64 = 0.0;
+    let (mut pairs, mut outside3, mut one_way) = (0, 0, 0);
+    let (mut worst, mut worst_one_way): (f64, f64) = (0.0, 0.0);
     for i in 0..c.len() {
         // closure: the row and the escape fraction add to one
         let sum: f64 = vf.row(i).map(|(_, f)| f).sum();
         assert!((sum + vf.escape[i] + vf.buried[i] - 1.0).abs() < 1e-12, "closure of row {i}");
         for (j, fij) in vf.row(i) {
             let j = j as usize;
-            if j <= i {
+            let fji = vf.get(j, i as u32);
+            // each pair once: from the lower index, or from the higher one when
+            // the lower one's row lacks it (a pair seen in one direction only)
+            if j < i && fji > 0.0 {
                 continue;
             }
-            let fji = vf.get(j, i as u32);
             let (a, b) = (area[i] * fij, area[j] * fji);
-            let sd = (area[i] * area[i] * vf.error(fij).powi(2) + area[j] * area[j] * vf.error(fji).powi(2)).sqrt();
+            // the error of an absent entry is that of the count reciprocity expects
+            let err_ji = if fji > 0.0 { vf.error(fji) } else { vf.error((a / area[j]).min(1.0)) };
+            let sd = (area[i] * area[i] * vf.error(fij).powi(2) + area[j] * area[j] * err_ji.powi(2)).sqrt();
             let z = (a - b).abs() / sd.max(1e-300);
             pairs += 1;
+            if fji == 0.0 {
+                one_way += 1;
+                worst_one_way = worst_one_way.max(z);
+            }
             if z > 3.0 {
                 outside3 += 1;
             }
@@ -80,6 +88,10 @@ fn reciprocity_and_closure_within_the_statistical_error() {
     // Gaussian tails: 0.27% beyond 3σ; allow a few
     assert!((outside3 as f64) < 0.02 * pairs as f64 + 2.0, "{outside3} of {pairs} pairs beyond 3σ");
     assert!(worst < 5.0, "worst reciprocity deviation {worst} σ");
+    // a pair seen in one direction only is a deviation like any other: the
+    // reciprocal count it implies must be small enough to be missed by chance
+    assert!(worst_one_way < 4.0, "{one_way} one-way pairs, worst {worst_one_way} σ");
+    eprintln!("{pairs} pairs, {one_way} one way (worst {worst_one_way:.2} σ), {outside3} beyond 3σ, worst {worst:.2} σ");
 }
 
 #[test]

@@ -55,14 +55,27 @@ def test_view_factor_tables(flow_run):
     # closure: each grain's emission is received, escapes or is buried
     total = j["s"] + j["escape_fraction"] + j["buried_fraction"]
     assert np.allclose(total.to_numpy(), 1.0, atol=1e-9)
-    # reciprocity on the strongly coupled pairs, within 5 binomial errors
+    # reciprocity A_i F_ij = A_j F_ji on every pair, including a pair seen in
+    # one direction only: its missing entry's error is the binomial error of
+    # the count reciprocity implies (rays per grain from the summary)
+    rays = summary["view_factors"]["rays_per_grain"]
     a = dict(zip(g["grain_id"].to_list(), g["area_m2"].to_list()))
     d = {(i, k): (f, e) for i, k, f, e in vf.select(["from_grain_id", "to_grain_id", "view_factor", "view_factor_err"]).iter_rows()}
-    checked = 0
+    checked, one_way, beyond3 = 0, 0, 0
     for (i, k), (f, e) in d.items():
-        if f > 0.05 and (k, i) in d:
+        if (k, i) in d:
+            if k < i:
+                continue
             f2, e2 = d[(k, i)]
-            sd = np.hypot(a[i] * e, a[k] * e2)
-            assert abs(a[i] * f - a[k] * f2) < 5 * sd
-            checked += 1
-    assert checked > 10
+        else:
+            f2 = 0.0
+            p = min(a[i] * f / a[k], 1.0)
+            e2 = np.sqrt(p * (1.0 - p) / rays)
+            one_way += 1
+        sd = np.hypot(a[i] * e, a[k] * e2)
+        z = abs(a[i] * f - a[k] * f2) / sd
+        assert z < 5.0, ((i, k), f, f2, z)
+        beyond3 += z > 3.0
+        checked += 1
+    assert checked > 100 and one_way > 0
+    assert beyond3 < 0.01 * checked + 3, (beyond3, checked)
