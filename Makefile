@@ -16,7 +16,7 @@ STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustbal
 HEIGHT_M ?= 120e3
 FLOW_ARGS ?=
 
-.PHONY: all aggregate entry entry-resume ablate fit flow test bench build clean FORCE
+.PHONY: all aggregate entry entry-resume ablate fit flow test test-fast bench build clean FORCE
 
 all: ablate
 
@@ -60,7 +60,13 @@ $(RUN)/fit.parquet: $(RUN)/.fit.cfg $(RUN)/separated.parquet $(OBSERVED) $(BIN)/
 flow: $(RUN)/aggregate.parquet $(BIN)/dustball-flow
 	$(BIN)/dustball-flow $(CFG) $(SETS) --run-dir $(RUN) --height-m $(HEIGHT_M) $(FLOW_ARGS)
 
+# every test, the slow validations (#[ignore = "slow: ..."]) included; CI runs
+# this. `make test-fast` leaves the slow ones out.
 test: build
+	cargo test --release -- --include-ignored
+	python3 -m pytest -q tests/python
+
+test-fast: build
 	cargo test --release
 	python3 -m pytest -q tests/python
 

@@ -4,7 +4,7 @@
 use dustball::aggregate::{build, mass, read_aggregate, Aggregate};
 use dustball::config::{Config, MassDistribution};
 use dustball::dem::contact::{effective_modulus, equilibrium_overlap, reduced_radius};
-use dustball::geometry::hull::sphere_union_hull_volume;
+use dustball::geometry::hull::{fibonacci_directions, hull_volume, sphere_union_hull_volume};
 use dustball::geometry::spheres::{components, contacts};
 
 fn small() -> Config {
@@ -23,8 +23,20 @@ fn check(cfg: &Config, agg: &Aggregate) {
     for (m, r) in agg.mass.iter().zip(&agg.radius) {
         assert!((mass::grain_radius(*m, cfg.material.grain_density_kg_m3) - r).abs() < 1e-15);
     }
-    // porosity by the convex hull, measured again with a finer sphere sampling
+    // porosity by the convex hull, measured again with a finer sphere sampling.
+    // This uses the builder's own hull (an independent one, scipy's, is
+    // tests/python/test_aggregate_artifact.py); what it checks on its own is
+    // the builder's shortcut of sampling only the spheres that can touch the
+    // hull: the hull of every sphere's points must have the same volume.
     let v = sphere_union_hull_volume(&agg.position, &agg.radius, 400).unwrap();
+    let every: Vec<[f64; 3]> = agg
+        .position
+        .iter()
+        .zip(&agg.radius)
+        .flat_map(|(c, r)| fibonacci_directions(400).into_iter().map(move |u| [c[0] + r * u[0], c[1] + r * u[1], c[2] + r * u[2]]))
+        .collect();
+    let v_all = hull_volume(&every).unwrap();
+    assert!((v / v_all - 1.0).abs() < 1e-12, "hull of the candidates {v} against the hull of all spheres {v_all}");
     let solid: f64 = agg.mass.iter().sum::<f64>() / cfg.material.grain_density_kg_m3;
     let p = 1.0 - solid / v;
     assert!((p - a.porosity).abs() < 0.005, "porosity {p}");

@@ -271,6 +271,10 @@ fn grains_sent_together_below_the_sticking_speed_mostly_stick() {
     assert_eq!(k.bonds, c.len() as u64, "bond count agrees with the geometry");
     assert_eq!(k.bonds_formed - k.bonds_broken, k.bonds);
     assert_eq!(k.supercritical_collisions, 0);
+    // docs/validation.md: "bonds form and some break on third-grain impacts"
+    eprintln!("{k:?}, largest piece {largest}");
+    assert!(k.bonds_broken > 0, "no bond broke: {k:?}");
+    assert!(k.bonds_formed > k.bonds_broken, "{k:?}");
 }
 
 #[test]

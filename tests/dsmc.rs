@@ -365,3 +365,38 @@ fn a_sphere_at_knudsen_0_1_has_the_measured_drag() {
     assert!(err < 0.03 * cd, "C_D = {cd} ± {err}: too noisy to mean anything");
     assert!((cd / 1.73 - 1.0).abs() < 0.08, "C_D = {cd} ± {err}, measured 1.73");
 }
+
+/// docs/model.md: DSMC gives the same bits for any thread count (cells are
+/// collided in parallel, each with its own random stream). A sphere at Kn = 1,
+/// where collisions matter, with 1 and with 3 threads.
+#[test]
+fn dsmc_gives_the_same_bits_for_any_thread_count() {
+    use dustball::flow::dsmc::Dsmc;
+    use dustball::flow::FreeStream;
+    use dustball::geometry::grid::SphereGrid;
+    let r = 1e-3;
+    let grid = SphereGrid::new(&[[0.0; 3], [2.2e-3, 0.0, 0.0]], &[r, 0.5 * r]);
+    let sp = Vhs::n2();
+    let fs = FreeStream::n2(8000.0, sp.mean_free_path(1.0, 300.0) / (2.0 * r), 300.0);
+    let mut cfg = dustball::config::Config::default().flow;
+    cfg.domain_size_m = 8e-3;
+    cfg.front_distance_m = 2e-3;
+    cfg.dsmc_molecules_in_domain = 20_000;
+    cfg.dsmc_sample_flow_times = 4.0;
+    cfg.dsmc_transient_flow_times = 1.0;
+    cfg.batches = 8;
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| Dsmc::from_config(&cfg).solve(&grid, &[500.0, 800.0], &fs).unwrap())
+    };
+    let ((a, sa), (b, sb)) = (run(1), run(3));
+    assert!(sa.collisions > 0, "{sa:?}");
+    assert_eq!((sa.steps, sa.collisions, sa.candidates, sa.molecule_moves), (sb.steps, sb.collisions, sb.candidates, sb.molecule_moves));
+    assert_eq!(a.force_N, b.force_N);
+    assert_eq!(a.heat_W, b.heat_W);
+    assert_eq!(a.force_err_N, b.force_err_N);
+    assert_eq!(a.hits, b.hits);
+}

@@ -204,17 +204,30 @@ fn single_sphere_matches_schaaf_chambre_within_half_a_percent() {
     }
 }
 
+/// The reported error falls as N^-1/2: the rms of the reported 1σ over 32
+/// seeds at 5e4 and at 8e5 molecules (16 times more) differ by the factor 4
+/// within 10 %, i.e. a slope of −0.5 ± 0.035. (One run's batch-means error
+/// scatters by ~13 %, so single runs could not test the slope this closely;
+/// that the errors also match the scatter between seeds is tests/flow_errors.rs.)
 #[test]
 fn statistical_error_falls_as_one_over_root_n() {
     let grid = SphereGrid::new(&[[0.0; 3]], &[1e-5]);
     let fs = FreeStream::with_speed_ratio(5.0, 1e19, 200.0);
-    let e1 = fm(50_000, 1).solve(&grid, &[300.0], &fs).unwrap();
-    let e2 = fm(800_000, 1).solve(&grid, &[300.0], &fs).unwrap();
-    let ratio = e1.total_force_err_N[0] / e2.total_force_err_N[0];
-    let ratio_q = e1.total_heat_err_W / e2.total_heat_err_W;
-    // sqrt(16) = 4; the batch-means estimate itself scatters by ~13% per run
-    assert!((2.8..5.5).contains(&ratio), "drag error ratio {ratio}");
-    assert!((2.8..5.5).contains(&ratio_q), "heat error ratio {ratio_q}");
+    let rms_err = |molecules: u64| {
+        let (mut d, mut q) = (0.0, 0.0);
+        for seed in 0..32 {
+            let e = fm(molecules, 100 + seed).solve(&grid, &[300.0], &fs).unwrap();
+            d += e.total_force_err_N[0].powi(2);
+            q += e.total_heat_err_W.powi(2);
+        }
+        ((d / 32.0).sqrt(), (q / 32.0).sqrt())
+    };
+    let (d1, q1) = rms_err(50_000);
+    let (d2, q2) = rms_err(800_000);
+    let (ratio, ratio_q) = (d1 / d2, q1 / q2);
+    eprintln!("error ratio 5e4 / 8e5 molecules: drag {ratio:.3}, heat {ratio_q:.3} (N^-1/2: 4)");
+    assert!((ratio / 4.0 - 1.0).abs() < 0.1, "drag error ratio {ratio}");
+    assert!((ratio_q / 4.0 - 1.0).abs() < 0.1, "heat error ratio {ratio_q}");
 }
 
 #[test]
@@ -272,27 +285,46 @@ fn loads_rescale_exactly_with_density_and_with_speed_at_fixed_speed_ratio() {
     }
 }
 
+/// Two spheres in line: the rear one's drag over the isolated sphere's, at
+/// the gaps of the table in docs/validation.md ("Two equal spheres", 2e6
+/// molecules, `dustball-bench flow-validation`). Those values are this
+/// solver's own earlier measurement, so this is a regression check of the
+/// documented figures (another seed and molecule count, within 4σ of both
+/// errors), plus the physics that needs no table: the front sphere is
+/// unaffected within 0.5 %, the shield decays with the gap, and at s = 30 it
+/// still stops most of the drag 10 diameters behind.
 #[test]
 fn rear_sphere_is_shielded_and_the_shield_decays_with_the_gap() {
     let r = 25e-6;
-    let fs = FreeStream::with_speed_ratio(30.0, 1e19, 200.0);
-    let (isolated, _) = sphere_loads(&fs, r, 300.0);
-    let mut rear = Vec::new();
-    for gap_d in [1.0, 2.0, 5.0, 10.0] {
+    // (speed ratio, gap in diameters, documented rear / isolated, its 1σ)
+    let documented = [
+        (30.0, 0.0, 0.0368, 0.0001),
+        (30.0, 1.0, 0.0739, 0.0003),
+        (30.0, 2.0, 0.1108, 0.0003),
+        (30.0, 5.0, 0.2212, 0.0004),
+        (30.0, 10.0, 0.3972, 0.0005),
+        (5.0, 0.0, 0.2038, 0.0003),
+        (5.0, 10.0, 0.9467, 0.0013),
+    ];
+    let mut last = (0.0, 0.0);
+    for (s, gap_d, doc, doc_err) in documented {
+        let fs = FreeStream::with_speed_ratio(s, 1e19, 200.0);
+        let (isolated, _) = sphere_loads(&fs, r, 300.0);
         let dx = 2.0 * r + gap_d * 2.0 * r;
         let grid = SphereGrid::new(&[[0.0; 3], [dx, 0.0, 0.0]], &[r, r]);
-        let sol = fm(400_000, 2).solve(&grid, &[300.0, 300.0], &fs).unwrap();
+        let sol = fm(600_000, 2).solve(&grid, &[300.0, 300.0], &fs).unwrap();
         let front = sol.force_N[0][0] / isolated;
         let back = sol.force_N[1][0] / isolated;
-        eprintln!("gap {gap_d} D: front {front:.4}, rear {back:.4} of the isolated sphere");
-        assert!((front - 1.0).abs() < 0.02, "front sphere drag {front}");
-        rear.push(back);
+        let back_err = sol.force_err_N[1][0] / isolated;
+        eprintln!("s {s}, gap {gap_d} D: front {front:.4}, rear {back:.4} ± {back_err:.4} (documented {doc} ± {doc_err})");
+        assert!((front - 1.0).abs() < 0.005, "s {s}, gap {gap_d}: front sphere drag {front}");
+        let sd = back_err.hypot(doc_err);
+        assert!((back - doc).abs() < 4.0 * sd, "s {s}, gap {gap_d}: rear {back} against the documented {doc} ({:.1}σ)", (back - doc) / sd);
+        if last.0 == s {
+            assert!(back > last.1, "s {s}: the shield should decay with the gap");
+        }
+        last = (s, back);
     }
-    assert!(rear[0] < 0.1, "rear sphere at 1 D should be nearly fully shielded: {}", rear[0]);
-    for w in rear.windows(2) {
-        assert!(w[1] > w[0], "shielding should decay with the gap: {rear:?}");
-    }
-    assert!(rear[3] < 0.9, "a thermal spread of 1/30 still shields at 10 D: {rear:?}");
 }
 
 #[test]

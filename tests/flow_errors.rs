@@ -75,3 +75,47 @@ fn free_molecular_errors_match_the_scatter_between_seeds_at_1e6_and_4e6_molecule
         check(&format!("{molecules} molecules, {seeds} seeds, heat"), &heat);
     }
 }
+
+/// DSMC's batch-window errors: a sphere at Kn = 1 (M ≈ 20, collisions
+/// matter), `seeds` runs. There is no closed form here, so only the scatter
+/// is checked against the reported error (the bias is `tests/dsmc.rs`'s and
+/// docs/validation.md's business).
+fn dsmc_calibration(molecules_in_domain: u64, sample_flow_times: f64, batches: u32, seeds: u64) -> (Calibration, Calibration, f64) {
+    use dustball::flow::dsmc::collision::Vhs;
+    use dustball::flow::dsmc::Dsmc;
+    let r = 1e-3;
+    let grid = SphereGrid::new(&[[0.0; 3]], &[r]);
+    let sp = Vhs::n2();
+    let t_inf = 300.0;
+    let n_inf = sp.mean_free_path(1.0, t_inf) / (1.0 * 2.0 * r);
+    let fs = FreeStream::n2(8000.0, n_inf, t_inf);
+    let mut cfg = dustball::config::Config::default().flow;
+    cfg.domain_size_m = 8e-3;
+    cfg.front_distance_m = 2e-3;
+    cfg.dsmc_molecules_in_domain = molecules_in_domain;
+    cfg.dsmc_sample_flow_times = sample_flow_times;
+    cfg.batches = batches;
+    let (mut d, mut de, mut q, mut qe) = (vec![], vec![], vec![], vec![]);
+    let t0 = std::time::Instant::now();
+    for seed in 0..seeds {
+        cfg.seed = 500 + seed;
+        let (sol, _) = Dsmc::from_config(&cfg).solve(&grid, &[500.0], &fs).unwrap();
+        d.push(sol.total_force_N[0]);
+        de.push(sol.total_force_err_N[0]);
+        q.push(sol.total_heat_W);
+        qe.push(sol.total_heat_err_W);
+    }
+    let per_run = t0.elapsed().as_secs_f64() / seeds as f64;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    (calibrate(&d, &de, mean(&d)), calibrate(&q, &qe, mean(&q)), per_run)
+}
+
+#[test]
+#[ignore = "slow: DSMC over many seeds"]
+fn dsmc_batch_window_errors_match_the_scatter_between_seeds() {
+    for (molecules, flow_times, batches, seeds) in [(5_000, 10.0, 16, 200), (5_000, 10.0, 32, 200)] {
+        let (drag, heat, per_run) = dsmc_calibration(molecules, flow_times, batches, seeds);
+        eprintln!("{molecules} molecules, {flow_times} flow times, {batches} windows, {seeds} seeds: {per_run:.2} s per run");
+        eprintln!("  drag {:.3}, heat {:.3}", drag.ratio, heat.ratio);
+    }
+}

@@ -55,14 +55,25 @@ def fibonacci(n):
 
 
 def test_porosity_by_an_independent_hull(small_run):
+    """scipy's Qhull on 2000 points per grain (every grain, no shortcut: the
+    converged hull) against the porosity and hull volume the stage reports,
+    and against the target."""
     df = pd.read_parquet(small_run / "aggregate.parquet")
+    md = pq.read_metadata(small_run / "aggregate.parquet").metadata
     c = df[["x_m", "y_m", "z_m"]].to_numpy()
     r = df.radius_m.to_numpy()
-    pts = (c[:, None, :] + r[:, None, None] * fibonacci(200)[None, :, :]).reshape(-1, 3)
+    pts = (c[:, None, :] + r[:, None, None] * fibonacci(2000)[None, :, :]).reshape(-1, 3)
     hull = spatial.ConvexHull(pts)
     solid = (4 / 3 * np.pi * r ** 3).sum()
     porosity = 1 - solid / hull.volume
-    assert abs(porosity - 0.90) < 0.012, porosity  # the scene's tolerance 0.01 plus the hull's sampling
+    # the stage's hull is inscribed (100 points per grain): smaller than the
+    # converged one by about 3 (r/R)(1 - cos 12°) = 3.3e-3 for this scene
+    # (docs/model.md; measured 2.1e-3), so its porosity is low by ~2e-4
+    deficit = 1 - float(md[b"dustball.hull_volume_m3"]) / hull.volume
+    assert 0 < deficit < 3.3e-3, deficit
+    assert 0 < porosity - float(md[b"dustball.porosity"]) < 3.3e-4, (porosity, md[b"dustball.porosity"])
+    # the scene's target 0.90 within its aggregate.porosity_tolerance = 0.01
+    assert abs(porosity - 0.90) <= 0.01, porosity
     # and the mass: within one grain mass of the scene's target
     assert abs(df.mass_kg.sum() - 1.5e-7) <= 5.5e-10
 
