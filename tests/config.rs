@@ -104,6 +104,7 @@ fn set_overrides_one_key_and_bad_sets_are_rejected() {
         ("porosity=0.5", "the key must be section.key"),
         ("aggregate.porosty=0.5", "unknown config key `aggregate.porosty`"),
         ("aggregate.porosity", "expected section.key=value"),
+        ("dem.roll_twist_damping=\"printed\"", "`dem.roll_twist_damping`: unknown variant `printed`, expected `consistent` or `as-printed`"),
     ] {
         let run = tmp(&format!("set-{}", set.len()));
         let (code, err) = run_stage(&["--config", cfg.to_str().unwrap(), "--run-dir", run.to_str().unwrap(), "--set", set]);

@@ -336,11 +336,27 @@ pub struct Dem {
     pub tangential_damping_kg_s: f64,
     /// Factor c of η_roll = η_twist = c r_red² η_tang (–). Default 0.4, Sect. 4.2.3 (docs/model.md).
     pub roll_twist_damping_factor: f64,
+    /// Reading of the rolling and twisting damping law (Eqs. 28–29): "consistent"
+    /// (default), η = c r_red² η_tang; or "as-printed", the paper's c r³ η_tang
+    /// evaluated in SI units (r in metres, the dimension left out), with
+    /// r = 2 r_red = 2 r_i r_j/(r_i + r_j): the grain radius for equal grains,
+    /// one η per pair so the two moments stay equal and opposite. docs/model.md.
+    pub roll_twist_damping: RollTwistDamping,
     /// How the sliding, twisting and rolling dampers of Eqs. 26, 28, 29 are
     /// stepped: "implicit" (default; backward Euler per pair, stable at any step)
     /// or "explicit" (the forces of the half-step velocities, as the paper;
     /// unstable beyond ~5e-9 s). docs/model.md.
     pub friction_integration: FrictionIntegration,
+}
+
+/// Reading of the rolling and twisting damping law (`dem.roll_twist_damping`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RollTwistDamping {
+    /// η_roll = η_twist = c r_red² η_tang: dimensionally consistent (kg m² s⁻¹).
+    Consistent,
+    /// The paper's c r³ η_tang with r in metres (a factor r/1 m smaller).
+    AsPrinted,
 }
 
 /// Time integration of the viscous friction dampers (`dem.friction_integration`).
@@ -361,6 +377,7 @@ impl Default for Dem {
             dissipation_s: 3.26e-7,
             tangential_damping_kg_s: 2.5e-2,
             roll_twist_damping_factor: 0.4,
+            roll_twist_damping: RollTwistDamping::Consistent,
             friction_integration: FrictionIntegration::Implicit,
         }
     }

@@ -75,7 +75,7 @@ impl DamperFactors {
     /// `(1/m, 1/I)` over the step `dt`.
     pub fn new(law: &ContactLaw, k: &PairConstants, r: (f64, f64), inv_i: (f64, f64), inv_j: (f64, f64), dt: f64) -> Self {
         let k_t = inv_i.0 + inv_j.0 + r.0 * r.0 * inv_i.1 + r.1 * r.1 * inv_j.1;
-        let eta_r = law.roll_twist_factor * k.r_red * k.r_red * law.tangential_damping;
+        let eta_r = law.rotational_damping(k.r_red);
         DamperFactors { sliding: linear_factor(law.tangential_damping, k_t, dt), rotation: linear_factor(eta_r, inv_i.1 + inv_j.1, dt) }
     }
 }

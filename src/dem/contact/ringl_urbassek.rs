@@ -53,6 +53,8 @@ pub struct ContactLaw {
     pub tangential_damping: f64,
     /// c of η_roll = η_twist = c r_red² η_tang (docs/model.md).
     pub roll_twist_factor: f64,
+    /// Reading of the rolling and twisting damping (`dem.roll_twist_damping`).
+    pub roll_twist_damping: crate::config::RollTwistDamping,
     /// ξ_yield (m).
     pub critical_rolling_displacement: f64,
     /// How the dampers are stepped (`dem.friction_integration`): the DEM and the
@@ -70,6 +72,7 @@ impl ContactLaw {
             dissipation: cfg.dem.dissipation_s,
             tangential_damping: cfg.dem.tangential_damping_kg_s,
             roll_twist_factor: cfg.dem.roll_twist_damping_factor,
+            roll_twist_damping: cfg.dem.roll_twist_damping,
             critical_rolling_displacement: m.critical_rolling_displacement_m,
             friction_integration: cfg.dem.friction_integration,
         }
@@ -113,10 +116,18 @@ impl ContactLaw {
         self.friction_integration == crate::config::FrictionIntegration::Implicit
     }
 
-    /// η_roll = η_twist = c r_red² η_tang (kg m² s⁻¹).
+    /// η_roll = η_twist (kg m² s⁻¹) of a pair of reduced radius `r_red`, in the
+    /// reading of `dem.roll_twist_damping`: c r_red² η_tang ("consistent"), or
+    /// c (2 r_red)³ η_tang × 1 m⁻¹ ("as-printed": the paper's c r³ η_tang with r
+    /// in metres; 2 r_red is the grain radius of equal grains).
     #[inline]
     pub fn rotational_damping(&self, r_red: f64) -> f64 {
-        self.roll_twist_factor * r_red * r_red * self.tangential_damping
+        let length2 = match self.roll_twist_damping {
+            crate::config::RollTwistDamping::Consistent => r_red * r_red,
+            // (2 r_red)³ / (1 m)
+            crate::config::RollTwistDamping::AsPrinted => 8.0 * r_red * r_red * r_red,
+        };
+        self.roll_twist_factor * length2 * self.tangential_damping
     }
 }
 
@@ -290,7 +301,7 @@ pub fn contact_with(
     let w_rel = sub(w_i, w_j);
     let w_tw = scale(n, dot(w_rel, n));
     let w_ro = sub(w_rel, w_tw);
-    let eta = law.roll_twist_factor * k.r_red * k.r_red * law.tangential_damping;
+    let eta = law.rotational_damping(k.r_red);
     let mut m_rot = [0.0; 3];
     let tw2 = dot(w_tw, w_tw);
     if tw2 > 0.0 {
