@@ -6,6 +6,9 @@ use dustball::config::{Config, Mechanics};
 use dustball::entry::coupled::{self, creep_speed, deformation, fragments, centre_distances, Ending, Setup, State};
 use std::path::{Path, PathBuf};
 
+mod common;
+use common::table;
+
 fn small_config(mass_kg: f64, height_m: f64) -> Config {
     let mut cfg = Config::default();
     cfg.aggregate.mass_kg = mass_kg;
@@ -238,36 +241,6 @@ fn stage(exe: &str, dir: &Path, extra: &[&str]) -> std::process::Command {
     }
     c.args(extra);
     c
-}
-
-fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
-    // compare every column but the wall times
-    let file = std::fs::File::open(path).unwrap();
-    let reader = parquet::file::reader::SerializedFileReader::new(file).unwrap();
-    use parquet::file::reader::FileReader;
-    let schema = reader.metadata().file_metadata().schema_descr_ptr();
-    let mut out = vec![];
-    for (k, col) in schema.columns().iter().enumerate() {
-        let name = col.name().to_string();
-        if name.starts_with("wall_") {
-            continue;
-        }
-        let mut vals = vec![];
-        for row in reader.get_row_iter(None).unwrap() {
-            let row = row.unwrap();
-            let v = match row.get_column_iter().nth(k).unwrap().1 {
-                parquet::record::Field::Double(x) => *x,
-                parquet::record::Field::UInt(x) => *x as f64,
-                parquet::record::Field::Int(x) => *x as f64,
-                parquet::record::Field::Long(x) => *x as f64,
-                parquet::record::Field::Bool(b) => *b as u8 as f64,
-                f => panic!("unexpected {f:?}"),
-            };
-            vals.push(v);
-        }
-        out.push((name, vals));
-    }
-    out
 }
 
 /// SIGKILL part way, `--resume`, and the outputs equal those of an
