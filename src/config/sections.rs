@@ -499,6 +499,10 @@ pub struct Entry {
     pub disintegrated_max_grains: u32,
     /// Simulated time between grain snapshots (s). Default 0.1.
     pub snapshot_interval_s: f64,
+    /// Simulated time between porosity measurements (convex hull of the largest
+    /// fragment) while the DEM runs (s); a rigid body keeps its porosity, and
+    /// each new flow solution measures it too. Default 1e-4.
+    pub porosity_interval_s: f64,
     /// Wall time between checkpoints (s). Default 600.
     pub checkpoint_interval_s: f64,
     /// Simulated time the DEM may run in all before the remaining grains are handed over as they are (s).
@@ -515,6 +519,7 @@ impl Default for Entry {
             min_height_m: 110e3,
             disintegrated_max_grains: 10,
             snapshot_interval_s: 0.1,
+            porosity_interval_s: 1e-4,
             checkpoint_interval_s: 600.0,
             max_dem_time_s: None,
         }

@@ -228,6 +228,7 @@ impl Config {
             ));
         }
         positive("entry.snapshot_interval_s", e.snapshot_interval_s)?;
+        positive("entry.porosity_interval_s", e.porosity_interval_s)?;
         non_negative("entry.checkpoint_interval_s", e.checkpoint_interval_s)?;
         if let Some(t) = e.max_dem_time_s {
             non_negative("entry.max_dem_time_s", t)?;

@@ -49,6 +49,8 @@ pub struct HistoryRow {
     pub centre_m: V3,
     pub deceleration_m_s2: f64,
     pub porosity: f64,
+    pub radius_of_gyration_m: f64,
+    pub creep_speed_m_s: f64,
     pub bonds: u32,
     pub bonds_formed: u32,
     pub bonds_broken: u32,
@@ -244,6 +246,24 @@ pub fn porosity(position: &[V3], radius: &[f64]) -> f64 {
         Some(v) if v > 0.0 => 1.0 - solid / v,
         _ => 0.0,
     }
+}
+
+/// Mass-weighted radius of gyration about the centre of mass (m) of grains
+/// given as (position, mass); 0 for none.
+pub fn radius_of_gyration(grains: impl Iterator<Item = (V3, f64)> + Clone) -> f64 {
+    let (mut m, mut c) = (0.0, [0.0; 3]);
+    for (p, mi) in grains.clone() {
+        m += mi;
+        for k in 0..3 {
+            c[k] += mi * p[k];
+        }
+    }
+    if m <= 0.0 {
+        return 0.0;
+    }
+    let c = c.map(|x| x / m);
+    let s: f64 = grains.map(|(p, mi)| mi * ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2))).sum();
+    (s / m).sqrt()
 }
 
 /// Rms speed of the grains relative to the rigid motion that carries their
@@ -649,13 +669,22 @@ pub fn run(
             state.time_s += dt;
             state.frame = (frame.origin_m, frame.velocity_m_s, frame.acceleration_m_s2, frame.time_s);
             let (h, fs_now) = setup.free_stream(&frame);
-            // history
-            let rot = match &mech {
-                Motion::Rigid { body, .. } => body.angular_velocity(),
+            // history: the largest fragment's rotation, size, creep and (while
+            // the DEM changes its shape) porosity
+            let idx: Vec<usize> = (0..n).filter(|&i| labels[i] == 0).collect();
+            let gyration = radius_of_gyration(idx.iter().map(|&i| (state.position[i], state.mass[i])));
+            let (rot, creep) = match &mech {
+                Motion::Rigid { body, .. } => (body.angular_velocity(), 0.0),
                 Motion::Dem(d) => {
-                    let idx: Vec<usize> = (0..n).filter(|&i| labels[i] == 0).collect();
                     let sub = d.grains.permuted(&idx);
-                    if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() }
+                    let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
+                    // porosity when the time crosses a multiple of the interval
+                    // (stateless, so a resumed run measures at the same times)
+                    let every = cfg.entry.porosity_interval_s;
+                    if (state.time_s / every).floor() > ((state.time_s - dt) / every).floor() {
+                        state.porosity = porosity(&sub.position, &sub.radius);
+                    }
+                    (rot, creep_speed(&sub))
                 }
             };
             let omega = (rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]).sqrt();
@@ -673,6 +702,8 @@ pub fn run(
                 centre_m: frame.origin_m,
                 deceleration_m_s2: -(a_aero[0] * v[0] + a_aero[1] * v[1] + a_aero[2] * v[2]) / speed,
                 porosity: state.porosity,
+                radius_of_gyration_m: gyration,
+                creep_speed_m_s: creep,
                 bonds: state.counts.bonds as u32,
                 bonds_formed: state.counts.bonds_formed as u32,
                 bonds_broken: state.counts.bonds_broken as u32,

@@ -214,6 +214,8 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             f(&|r| r.centre_m[2]),
             f(&|r| r.deceleration_m_s2),
             f(&|r| r.porosity),
+            f(&|r| r.radius_of_gyration_m),
+            f(&|r| r.creep_speed_m_s),
             u(&|r| r.bonds),
             u(&|r| r.bonds_formed),
             u(&|r| r.bonds_broken),
@@ -413,6 +415,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
     };
     let (time, h, v, rho, x, y, z, dec, por) =
         (f("time_s"), f("height_m"), f("speed_m_s"), f("density_kg_m3"), f("x_m"), f("y_m"), f("z_m"), f("deceleration_m_s2"), f("porosity"));
+    let (rg, creep) = (f("radius_of_gyration_m"), f("creep_speed_m_s"));
     let (bonds, formed, broken, sup, yielding, largest, frags, inside) = (
         u("bonds"),
         u("bonds_formed"),
@@ -436,6 +439,8 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             centre_m: [x[i], y[i], z[i]],
             deceleration_m_s2: dec[i],
             porosity: por[i],
+            radius_of_gyration_m: rg[i],
+            creep_speed_m_s: creep[i],
             bonds: bonds[i],
             bonds_formed: formed[i],
             bonds_broken: broken[i],

@@ -10,7 +10,7 @@ import polars as pl
 F64, U32 = "float64", "uint32"
 HISTORY = {
     "time_s": F64, "height_m": F64, "speed_m_s": F64, "density_kg_m3": F64, "x_m": F64, "y_m": F64, "z_m": F64,
-    "deceleration_m_s2": F64, "porosity": F64, "bonds": U32, "bonds_formed": U32, "bonds_broken": U32,
+    "deceleration_m_s2": F64, "porosity": F64, "radius_of_gyration_m": F64, "creep_speed_m_s": F64, "bonds": U32, "bonds_formed": U32, "bonds_broken": U32,
     "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
     "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "flow_solutions": U32, "flow_rescalings": U32,
