@@ -110,12 +110,16 @@ fn dsmc_calibration(molecules_in_domain: u64, sample_flow_times: f64, batches: u
     (calibrate(&d, &de, mean(&d)), calibrate(&q, &qe, mean(&q)), per_run)
 }
 
+/// 200 seeds of a small DSMC case (5,000 molecules, 10 flow times, 16
+/// windows): 7 minutes on 2 cores. Measured 2026-12-17: drag 1.060, heat
+/// 1.080 (and 1.048, 1.061 with 32 windows: no sign of correlated windows).
 #[test]
-#[ignore = "slow: DSMC over many seeds"]
+#[ignore = "slow: DSMC over 200 seeds; run by make test (--include-ignored)"]
 fn dsmc_batch_window_errors_match_the_scatter_between_seeds() {
-    for (molecules, flow_times, batches, seeds) in [(5_000, 10.0, 16, 200), (5_000, 10.0, 32, 200)] {
-        let (drag, heat, per_run) = dsmc_calibration(molecules, flow_times, batches, seeds);
-        eprintln!("{molecules} molecules, {flow_times} flow times, {batches} windows, {seeds} seeds: {per_run:.2} s per run");
-        eprintln!("  drag {:.3}, heat {:.3}", drag.ratio, heat.ratio);
+    let (drag, heat, per_run) = dsmc_calibration(5_000, 10.0, 16, 200);
+    eprintln!("DSMC, 5000 molecules, 10 flow times, 16 windows, 200 seeds: {per_run:.2} s per run");
+    for (label, c) in [("drag", &drag), ("heat", &heat)] {
+        eprintln!("  {label}: scatter / reported σ = {:.3}", c.ratio);
+        assert!((c.ratio - 1.0).abs() < 0.15, "DSMC {label}: scatter over reported σ {:.3}", c.ratio);
     }
 }
