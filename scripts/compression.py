@@ -37,7 +37,7 @@ from scipy import spatial
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
-OUT = ROOT / "runs" / "compression"
+OUT = ROOT / "runs" / os.environ.get("DUSTBALL_COMPRESSION_DIR", "compression")
 
 
 def fibonacci(n):
@@ -125,7 +125,7 @@ def main():
     marks = list(results[0]["porosity_at"])
     lines = ["| reading | ξ_yield (m) | porosity: start | " + " | ".join(f"{m} s" for m in marks)
              + " | end (scipy) | R_g change | rms non-rigid displacement | bonds formed / broken | creep at end (m/s) | wall (s) |",
-             "|" + "---|" * (10 + len(marks))]
+             "|" + "---|" * (9 + len(marks))]
     for r in results:
         lines.append(f"| {r['reading']} | {r['xi_m']:g} | {r['porosity_start']:.4f} | "
                      + " | ".join(f"{v:.4f}" for v in r["porosity_at"].values())
