@@ -41,9 +41,7 @@ pub fn exit_on_error<T>(result: Result<T>) -> T {
 /// A progress bar on stderr (hidden when stderr is not a terminal).
 pub fn spinner(msg: &str) -> indicatif::ProgressBar {
     let pb = indicatif::ProgressBar::new_spinner();
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}").expect("template"),
-    );
+    pb.set_style(indicatif::ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}").expect("template"));
     pb.set_message(msg.to_string());
     pb
 }

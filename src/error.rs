@@ -30,10 +30,7 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::ConfigValue { .. }
-            | Error::ConfigParse { .. }
-            | Error::Input { .. }
-            | Error::Usage(_) => 2,
+            Error::ConfigValue { .. } | Error::ConfigParse { .. } | Error::Input { .. } | Error::Usage(_) => 2,
             Error::Numerical(_) => 3,
             Error::Io { .. } | Error::Internal(_) => 1,
         }

@@ -13,9 +13,7 @@ fn main() {
     let args = Args::parse();
     let cfg = exit_on_error(args.common.load());
     let pb = indicatif::ProgressBar::new(0);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} grains  {elapsed_precise} (eta {eta})").expect("template"),
-    );
+    pb.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} grains  {elapsed_precise} (eta {eta})").expect("template"));
     let tick = || pb.inc(1);
     let total = |n: usize| pb.set_length(n as u64);
     let summary = exit_on_error(dustball::ablation::run(&cfg, &args.common.run_dir, &tick, &total));

@@ -216,10 +216,18 @@ fn main() {
             let (mut lo, mut hi) = (1e-9f64.ln(), 1e-5f64.ln());
             for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
-                if vcrit(mid.exp()) < target_m_s { lo = mid } else { hi = mid }
+                if vcrit(mid.exp()) < target_m_s {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
             }
             let a = (0.5 * (lo + hi)).exp();
-            println!("A giving {target_m_s} m/s for {diameter_m} m grains at dt = {:e} s: {a:.4e} s (check: {:.5} m/s)", cfg.dem.time_step_s, vcrit(a));
+            println!(
+                "A giving {target_m_s} m/s for {diameter_m} m grains at dt = {:e} s: {a:.4e} s (check: {:.5} m/s)",
+                cfg.dem.time_step_s,
+                vcrit(a)
+            );
         }
         What::CollideTimestep { time_step_s } => {
             use dustball::dem::collide::{collide, sticking_speed, Collision};
@@ -227,19 +235,28 @@ fn main() {
             println!("| dt (s) | sticking speed (m/s) | final overlap / δ_eq − 1 (at 0.1 m/s) | elastic energy error (γ = A = 0, 1 m/s) | wall time of one sticking collision (ms) |");
             println!("|---|---|---|---|---|");
             for dt in time_step_s {
-                let base = Collision { radius_i_m: 25e-6, radius_j_m: 25e-6, density_kg_m3: cfg.material.grain_density_kg_m3,
-                    speed_m_s: 0.1, impact_parameter_m: 0.0, time_step_s: dt, max_time_s: 2e-5 };
+                let base = Collision {
+                    radius_i_m: 25e-6,
+                    radius_j_m: 25e-6,
+                    density_kg_m3: cfg.material.grain_density_kg_m3,
+                    speed_m_s: 0.1,
+                    impact_parameter_m: 0.0,
+                    time_step_s: dt,
+                    max_time_s: 2e-5,
+                };
                 let law = ContactLaw::new(&cfg);
                 let vc = sticking_speed(&law, &base, 1e-5).map(|v| format!("{v:.5}")).unwrap_or_else(|e| format!("unstable ({e})"));
                 let t0 = Instant::now();
                 let o = collide(&law, &base);
                 let ms = t0.elapsed().as_secs_f64() * 1e3;
-                let ov = o.map(|o| format!("{:.2e}", o.final_overlap_m / o.equilibrium_overlap_m - 1.0)).unwrap_or_else(|_| "unstable".into());
+                let ov =
+                    o.map(|o| format!("{:.2e}", o.final_overlap_m / o.equilibrium_overlap_m - 1.0)).unwrap_or_else(|_| "unstable".into());
                 let mut elastic = law;
                 elastic.surface_energy = 0.0;
                 elastic.dissipation = 0.0;
                 let e = collide(&elastic, &Collision { speed_m_s: 1.0, ..base })
-                    .map(|o| format!("{:.2e}", o.kinetic_energy_ratio - 1.0)).unwrap_or_else(|_| "unstable".into());
+                    .map(|o| format!("{:.2e}", o.kinetic_energy_ratio - 1.0))
+                    .unwrap_or_else(|_| "unstable".into());
                 println!("| {dt:e} | {vc} | {ov} | {e} | {ms:.3} |");
             }
         }
@@ -248,16 +265,29 @@ fn main() {
         What::Coupling { factors } => coupling_bench(&cfg, &args.common.run_dir, &factors),
         What::DsmcSphere { knudsen, domain_diameters, molecules, sample_flow_times, speed_m_s, gas_temperature_k, wall_temperature_k } => {
             if domain_diameters.len() != 1 && domain_diameters.len() != knudsen.len() {
-                eprintln!("error: --domain-diameters takes one value or one per --knudsen value ({} given for {})", domain_diameters.len(), knudsen.len());
+                eprintln!(
+                    "error: --domain-diameters takes one value or one per --knudsen value ({} given for {})",
+                    domain_diameters.len(),
+                    knudsen.len()
+                );
                 std::process::exit(2);
             }
-            for (key, v) in [("--speed-m-s", speed_m_s), ("--gas-temperature-k", gas_temperature_k), ("--wall-temperature-k", wall_temperature_k)] {
+            for (key, v) in
+                [("--speed-m-s", speed_m_s), ("--gas-temperature-k", gas_temperature_k), ("--wall-temperature-k", wall_temperature_k)]
+            {
                 if !(v.is_finite() && v > 0.0) {
                     eprintln!("error: {key} = {v}: must be a positive number");
                     std::process::exit(2);
                 }
             }
-            dsmc_sphere_bench(&cfg, &knudsen, &domain_diameters, molecules, sample_flow_times, (gas_temperature_k, speed_m_s, wall_temperature_k))
+            dsmc_sphere_bench(
+                &cfg,
+                &knudsen,
+                &domain_diameters,
+                molecules,
+                sample_flow_times,
+                (gas_temperature_k, speed_m_s, wall_temperature_k),
+            )
         }
         What::Flow { height_m, molecules, reference } => flow_bench(&cfg, height_m, &molecules, reference),
         What::ViewFactors { rays } => view_factor_bench(&cfg, &rays),
@@ -278,7 +308,8 @@ fn main() {
         }
         What::SyntheticObservation { heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed, out } => {
             let (sep, _) = exit_on_error(dustball::entry::read_separated(&args.common.run_dir.join("separated.parquet")));
-            let obs = exit_on_error(dustball::fit::synthetic_observation(&cfg, &sep, heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed));
+            let obs =
+                exit_on_error(dustball::fit::synthetic_observation(&cfg, &sep, heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed));
             let note = format!(
                 "SYNTHETIC light curve made by dustball-bench synthetic-observation: L = {heat_of_ablation_j_kg:e} J/kg,\n\
                  tau = {}, Gaussian noise {noise_mag} mag (seed {seed}), points brighter than {limit_mag} mag.\n\
@@ -540,7 +571,12 @@ fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
                 let t0 = Instant::now();
                 exit_on_error(pool.install(|| dem.run(steps)));
                 let w = t0.elapsed().as_secs_f64();
-                eprintln!("{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; timers {}", dem.pair_count(), dem.counters.bonds, serde_json::to_string(&dem.timers).expect("json"));
+                eprintln!(
+                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; timers {}",
+                    dem.pair_count(),
+                    dem.counters.bonds,
+                    serde_json::to_string(&dem.timers).expect("json")
+                );
                 wall = wall.min(w);
             }
             let rate = g.len() as f64 * steps as f64 / wall;
@@ -710,7 +746,10 @@ fn view_factor_bench(cfg: &dustball::Config, rays: &[u64]) {
         runs.push((r, wall, vf, q));
     }
     let (_, _, best_vf, best_q) = runs.last().expect("at least one ray count");
-    println!("{n} grains; errors against the {} rays-per-grain run; Eq. 11 for a 1500 K (front) to 300 K (back) field", best_vf.rays_per_grain);
+    println!(
+        "{n} grains; errors against the {} rays-per-grain run; Eq. 11 for a 1500 K (front) to 300 K (back) field",
+        best_vf.rays_per_grain
+    );
     println!();
     println!("| rays per grain | wall time (s) | rays per second per core | non-zeros per grain | mean escape fraction | median rel. error of F > 0.01 (binomial 1σ) | median \\|Δq_rad\\| / emission |");
     println!("|---|---|---|---|---|---|---|");
@@ -802,7 +841,9 @@ fn flow_validation() {
         println!("| {gap} | {} | {} |", cells[0], cells[1]);
     }
     println!();
-    println!("View factor from a small sphere (r = 1e-3 R) to a sphere of radius R at centre distance d, 1e6 rays: exact (1 − √(1 − (R/d)²))/2:");
+    println!(
+        "View factor from a small sphere (r = 1e-3 R) to a sphere of radius R at centre distance d, 1e6 rays: exact (1 − √(1 − (R/d)²))/2:"
+    );
     println!();
     println!("| R/d | exact | Monte Carlo (1σ) | deviation / σ |");
     println!("|---|---|---|---|");
@@ -839,7 +880,16 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
         let end = s.history.last().map(|r| r.height_m).unwrap_or(f64::NAN);
         let tracks = exit_on_error(dustball::ablation::simulate(&c, &s.separated, &air, &|| {}));
         let lc = dustball::products::lightcurve(&c, &tracks);
-        rows.push((f, wall, s.counts.flow_solutions, s.counts.rescalings, onset, end, lc, s.history.last().map(|r| r.rotation_frequency_Hz).unwrap_or(0.0)));
+        rows.push((
+            f,
+            wall,
+            s.counts.flow_solutions,
+            s.counts.rescalings,
+            onset,
+            end,
+            lc,
+            s.history.last().map(|r| r.rotation_frequency_Hz).unwrap_or(0.0),
+        ));
     }
     println!("| factor | wall (s) | flow solutions | rescalings | DEM onset height (km) | hand-over height (km) | rotation at hand-over (Hz) | peak (mag) at (km) | max abs. mag. difference from factor {} |", factors[0]);
     println!("|---|---|---|---|---|---|---|---|---|");
@@ -864,7 +914,14 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
     }
 }
 
-fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: &[f64], molecules: u64, sample_flow_times: f64, (t_inf, u, t_w): (f64, f64, f64)) {
+fn dsmc_sphere_bench(
+    cfg: &dustball::Config,
+    knudsen: &[f64],
+    domain_diameters: &[f64],
+    molecules: u64,
+    sample_flow_times: f64,
+    (t_inf, u, t_w): (f64, f64, f64),
+) {
     use dustball::flow::dsmc::{collision::Vhs, Dsmc};
     use dustball::flow::free_molecular::FreeMolecular;
     use dustball::flow::FreeStream;
@@ -893,7 +950,8 @@ fn dsmc_sphere_bench(cfg: &dustball::Config, knudsen: &[f64], domain_diameters: 
         c.dsmc_sample_flow_times = sample_flow_times;
         c.batches = 16;
         let (d, st) = exit_on_error(Dsmc::from_config(&c).solve(&grid, &[t_w], &fs));
-        let fm = exit_on_error(FreeMolecular { molecules: 4_000_000, batches: 16, seed: 9, max_reflections: 100 }.solve(&grid, &[t_w], &fs));
+        let fm =
+            exit_on_error(FreeMolecular { molecules: 4_000_000, batches: 16, seed: 9, max_reflections: 100 }.solve(&grid, &[t_w], &fs));
         let q = fs.dynamic_pressure() * std::f64::consts::PI * r * r;
         let e = fs.energy_flux() * std::f64::consts::PI * r * r;
         let (cd, cdf) = (d.total_force_N[0] / q, fm.total_force_N[0] / q);

@@ -21,7 +21,14 @@ fn check_invariants(t: &Track, what: &str) {
         }
         assert!(t.mass_kg[i] >= 0.0 && t.temperature_K[i] > 0.0 && t.luminosity_W[i] >= 0.0, "{what}: sample {i}");
         if i > 0 {
-            assert!(t.mass_kg[i] <= t.mass_kg[i - 1], "{what}: mass increased at sample {i}: {:e} -> {:e}, T {} -> {}", t.mass_kg[i - 1], t.mass_kg[i], t.temperature_K[i - 1], t.temperature_K[i]);
+            assert!(
+                t.mass_kg[i] <= t.mass_kg[i - 1],
+                "{what}: mass increased at sample {i}: {:e} -> {:e}, T {} -> {}",
+                t.mass_kg[i - 1],
+                t.mass_kg[i],
+                t.temperature_K[i - 1],
+                t.temperature_K[i]
+            );
         }
     }
     // the budgets close to the integrator's tolerance: measured 20–70 × rtol,
@@ -93,10 +100,26 @@ fn hard_cases_end_cleanly() {
         Case { name: "1 µm grain", height: 120e3, speed: v0, radius: 0.5e-6, temp: t_env, l: 3.5e6, expect: &[EndReason::Ablated] },
         Case { name: "1 mm grain", height: 120e3, speed: v0, radius: 0.5e-3, temp: t_env, l: 3.5e6, expect: &[EndReason::Ablated] },
         Case { name: "L = 1e6", height: 120e3, speed: v0, radius: 30e-6, temp: t_env, l: 1e6, expect: &[EndReason::Ablated] },
-        Case { name: "L = 5e7", height: 120e3, speed: v0, radius: 30e-6, temp: t_env, l: 5e7, expect: &[EndReason::Faded, EndReason::Decelerated, EndReason::Ablated] },
+        Case {
+            name: "L = 5e7",
+            height: 120e3,
+            speed: v0,
+            radius: 30e-6,
+            temp: t_env,
+            l: 5e7,
+            expect: &[EndReason::Faded, EndReason::Decelerated, EndReason::Ablated],
+        },
         Case { name: "start at 300 km", height: 300e3, speed: v0, radius: 30e-6, temp: t_env, l: 3.5e6, expect: &[EndReason::Ablated] },
         Case { name: "hot start near T_B", height: 120e3, speed: v0, radius: 30e-6, temp: 2050.0, l: 3.5e6, expect: &[EndReason::Ablated] },
-        Case { name: "never ablates (1.5 km/s)", height: 120e3, speed: 1.5e3, radius: 30e-6, temp: t_env, l: 3.5e6, expect: &[EndReason::MaxTime, EndReason::MinHeight] },
+        Case {
+            name: "never ablates (1.5 km/s)",
+            height: 120e3,
+            speed: 1.5e3,
+            radius: 30e-6,
+            temp: t_env,
+            l: 3.5e6,
+            expect: &[EndReason::MaxTime, EndReason::MinHeight],
+        },
     ];
     for c in &cases {
         let mut cfg = base.clone();

@@ -56,10 +56,8 @@ fn standard_cases_to_round_off_in_all_eleven_outputs() {
         ];
         let d = c["densities"].as_array().unwrap();
         let t = c["temperatures"].as_array().unwrap();
-        let reference: Vec<f64> = (0..9)
-            .map(|k| d[k].as_f64().unwrap() * if k == 5 { 1e3 } else { 1e6 })
-            .chain(t.iter().map(|x| x.as_f64().unwrap()))
-            .collect();
+        let reference: Vec<f64> =
+            (0..9).map(|k| d[k].as_f64().unwrap() * if k == 5 { 1e3 } else { 1e6 }).chain(t.iter().map(|x| x.as_f64().unwrap())).collect();
         for (k, (&g, &r)) in got.iter().zip(&reference).enumerate() {
             let rel = if r == 0.0 { g.abs() } else { (g / r - 1.0).abs() };
             worst = worst.max(rel);

@@ -63,10 +63,7 @@ fn every_good_config_loads() {
 fn defaults_are_table_1() {
     let c = Config::default();
     let m = &c.material;
-    assert_eq!(
-        (m.grain_density_kg_m3, m.youngs_modulus_Pa, m.poisson_ratio, m.surface_energy_J_m2),
-        (3000.0, 54e9, 0.17, 0.014)
-    );
+    assert_eq!((m.grain_density_kg_m3, m.youngs_modulus_Pa, m.poisson_ratio, m.surface_energy_J_m2), (3000.0, 54e9, 0.17, 0.014));
     assert_eq!((m.critical_rolling_displacement_m, m.specific_heat_J_kg_K, m.conductivity_W_m_K), (3.2e-9, 1000.0, 3.0));
     assert_eq!((m.boiling_temperature_K, m.condensation_coefficient, m.atomic_mass_u), (2100.0, 0.5, 23.0));
     assert_eq!((m.heat_of_ablation_J_kg, m.emissivity), (3.5e6, 1.0));
@@ -104,7 +101,10 @@ fn set_overrides_one_key_and_bad_sets_are_rejected() {
         ("porosity=0.5", "the key must be section.key"),
         ("aggregate.porosty=0.5", "unknown config key `aggregate.porosty`"),
         ("aggregate.porosity", "expected section.key=value"),
-        ("dem.roll_twist_damping=\"printed\"", "`dem.roll_twist_damping`: unknown variant `printed`, expected `consistent` or `as-printed`"),
+        (
+            "dem.roll_twist_damping=\"printed\"",
+            "`dem.roll_twist_damping`: unknown variant `printed`, expected `consistent` or `as-printed`",
+        ),
     ] {
         let run = tmp(&format!("set-{}", set.len()));
         let (code, err) = run_stage(&["--config", cfg.to_str().unwrap(), "--run-dir", run.to_str().unwrap(), "--set", set]);
@@ -121,8 +121,7 @@ fn missing_config_or_scene_is_named() {
     assert_eq!(code, 2);
     assert!(err.contains("/nonexistent/pipeline.toml") && err.contains("cannot read"), "{err}");
     let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline.toml");
-    let (code, err) =
-        run_stage(&["--config", cfg.to_str().unwrap(), "--scene", "no-such-scene", "--run-dir", run.to_str().unwrap()]);
+    let (code, err) = run_stage(&["--config", cfg.to_str().unwrap(), "--scene", "no-such-scene", "--run-dir", run.to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(err.contains("scenes/no-such-scene.toml"), "{err}");
     assert_empty(&run);

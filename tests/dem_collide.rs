@@ -96,8 +96,11 @@ fn default_a_sticks_two_50_um_grains_at_the_ode_speed() {
         let law = ContactLaw::new(&c);
         let fine = sticking_speed(&law, &pair(0.1, 1e-10), 1e-5).unwrap();
         let default = sticking_speed(&law, &pair(0.1, cfg.dem.time_step_s), 1e-5).unwrap();
-        eprintln!("A = {a:e}: ODE {exact:.6}, dt 1e-10 {fine:.6} ({:+.4} %), default {default:.6} ({:+.3} %)",
-            100.0 * (fine / exact - 1.0), 100.0 * (default / exact - 1.0));
+        eprintln!(
+            "A = {a:e}: ODE {exact:.6}, dt 1e-10 {fine:.6} ({:+.4} %), default {default:.6} ({:+.3} %)",
+            100.0 * (fine / exact - 1.0),
+            100.0 * (default / exact - 1.0)
+        );
         assert!((fine / exact - 1.0).abs() < 1e-4, "A = {a}: {fine} at dt = 1e-10 s against the ODE's {exact}");
         assert!((default / exact - 1.0).abs() < 0.01, "A = {a}: {default} at the default step against the ODE's {exact}");
     }

@@ -88,14 +88,14 @@ fn unequal_grains_feel_equal_and_opposite_moments_in_either_reading() {
         let base = Pair { x_i: [0.0; 3], x_j: [d, 0.0, 0.0], v_i: [0.0; 3], v_j: [0.0; 3], w_i: [0.0; 3], w_j: [0.0; 3], r_i: ri, r_j: rj };
         // a pure twist about the normal, and a pure roll (no sliding at the contact point)
         let w = 1e-3;
-        for p in [
-            Pair { w_i: [w, 0.0, 0.0], ..base },
-            Pair { w_i: [0.0, w, 0.0], w_j: [0.0, -w * a_i / a_j, 0.0], ..base },
-        ] {
+        for p in [Pair { w_i: [w, 0.0, 0.0], ..base }, Pair { w_i: [0.0, w, 0.0], w_j: [0.0, -w * a_i / a_j, 0.0], ..base }] {
             let res = contact(&l, &p).unwrap();
             assert!(!res.sliding_capped && !res.twisting_capped && !res.rolling_capped);
             for k in 0..3 {
-                assert!((res.torque_i[k] + res.torque_j[k]).abs() <= 1e-12 * res.torque_i.iter().map(|x| x.abs()).fold(0.0, f64::max), "{reading:?}: {res:?}");
+                assert!(
+                    (res.torque_i[k] + res.torque_j[k]).abs() <= 1e-12 * res.torque_i.iter().map(|x| x.abs()).fold(0.0, f64::max),
+                    "{reading:?}: {res:?}"
+                );
             }
             let w_rel = [p.w_i[0] - p.w_j[0], p.w_i[1] - p.w_j[1], p.w_i[2] - p.w_j[2]];
             let m = res.torque_i.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -126,7 +126,10 @@ fn the_reading_changes_neither_the_sticking_speed_nor_an_impact() {
         max_time_s: 2e-5,
     };
     let (oc, op) = (collide(&c, &oblique).unwrap(), collide(&p, &oblique).unwrap());
-    eprintln!("oblique 1 m/s: consistent e = {:.5}, KE ratio {:.5}; as-printed e = {:.5}, KE ratio {:.5}", oc.restitution, oc.kinetic_energy_ratio, op.restitution, op.kinetic_energy_ratio);
+    eprintln!(
+        "oblique 1 m/s: consistent e = {:.5}, KE ratio {:.5}; as-printed e = {:.5}, KE ratio {:.5}",
+        oc.restitution, oc.kinetic_energy_ratio, op.restitution, op.kinetic_energy_ratio
+    );
     for o in [oc, op] {
         assert!(o.kinetic_energy_ratio > 0.0 && o.kinetic_energy_ratio < 1.0, "{o:?}");
     }

@@ -95,9 +95,8 @@ fn morton_order_changes_positions_by_at_most(law: ContactLaw, tolerance: f64) {
     a.run(500).unwrap();
     b.run(500).unwrap();
     assert_eq!(a.counters, b.counters);
-    let moved: f64 = (0..g.len())
-        .map(|i| (0..3).map(|k| (a.grains.position[i][k] - g.position[i][k]).abs()).fold(0.0, f64::max))
-        .fold(0.0, f64::max);
+    let moved: f64 =
+        (0..g.len()).map(|i| (0..3).map(|k| (a.grains.position[i][k] - g.position[i][k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
     assert!(moved > 0.0);
     for (k, &i) in order.iter().enumerate() {
         for d in 0..3 {

@@ -78,7 +78,7 @@ fn the_explicit_friction_is_unstable_where_the_implicit_is_not() {
     let e = creep(&explicit, RHO, R, Friction::Sliding, 0.9, 2e-8, 4e-6);
     let wrong = match e {
         Err(_) => true,
-        Ok((m, x)) => !((m / x - 1.0).abs() < 0.01),
+        Ok((m, x)) => (m / x - 1.0).abs() >= 0.01 || (m / x).is_nan(),
     };
     assert!(wrong, "explicit friction should not hold at 2e-8 s: {e:?}");
     assert!(creep(&law(), RHO, R, Friction::Sliding, 0.9, 2e-8, 4e-6).is_ok());
@@ -122,7 +122,15 @@ fn hard_cases_at_the_default_step() {
 fn a_step_past_the_limit_is_detected_and_named() {
     let l = law();
     // 10 m/s at 1e-8 s: resolved in fewer than MIN_COLLISION_STEPS steps
-    let c = Collision { radius_i_m: R, radius_j_m: R, density_kg_m3: RHO, speed_m_s: 10.0, impact_parameter_m: 0.0, time_step_s: 1e-8, max_time_s: 2e-5 };
+    let c = Collision {
+        radius_i_m: R,
+        radius_j_m: R,
+        density_kg_m3: RHO,
+        speed_m_s: 10.0,
+        impact_parameter_m: 0.0,
+        time_step_s: 1e-8,
+        max_time_s: 2e-5,
+    };
     let e = collide(&l, &c).unwrap_err();
     assert_eq!(e.exit_code(), 3);
     assert!(e.to_string().contains("time step 0.00000001 s") && e.to_string().contains("grains 0 and 1"), "{e}");

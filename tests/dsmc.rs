@@ -3,11 +3,11 @@
 //! rates, and agreement with the free-molecular solver at a large Knudsen number.
 
 use dustball::constants::BOLTZMANN;
-use std::f64::consts::PI;
 use dustball::flow::dsmc::collision::{collide, ntc_cell, sigma_g_max_guess, Molecule, Vhs};
 use dustball::flow::maxwell::{normal_pair, rotational_energy};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::f64::consts::PI;
 
 fn gas(sp: &Vhs, n: usize, t_xyz: [f64; 3], t_rot: f64, seed: u64) -> Vec<Molecule> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

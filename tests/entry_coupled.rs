@@ -3,7 +3,7 @@
 //! the splitting of the heat balance, and checkpoint/resume through the CLI.
 
 use dustball::config::{Config, Mechanics};
-use dustball::entry::coupled::{self, creep_speed, deformation, fragments, centre_distances, Ending, Setup, State};
+use dustball::entry::coupled::{self, centre_distances, creep_speed, deformation, fragments, Ending, Setup, State};
 use std::path::{Path, PathBuf};
 
 mod common;
@@ -318,7 +318,6 @@ fn a_killed_rigid_run_resumes_to_the_same_result() {
         &["--set", "coupling.mechanics=\"rigid\"", "--set", "entry.min_height_m=125e3", "--set", "entry.snapshot_interval_s=0.05"],
     );
 }
-
 
 /// docs/model.md: the same bits for any thread count. The coupled stage (DEM
 /// mechanics, so the flow, the view factors, the DEM's parallel sweeps and

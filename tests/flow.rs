@@ -68,10 +68,7 @@ fn grid_query_matches_brute_force_including_surface_starts_and_cell_boundaries()
         match (a, b) {
             (None, None) => {}
             (Some(x), Some(y)) => {
-                assert!(
-                    x.sphere == y.sphere || (x.t - y.t).abs() < 1e-12,
-                    "grid {x:?} vs brute force {y:?} from {o:?} along {d:?}"
-                );
+                assert!(x.sphere == y.sphere || (x.t - y.t).abs() < 1e-12, "grid {x:?} vs brute force {y:?} from {o:?} along {d:?}");
             }
             _ => panic!("grid {a:?} vs brute force {b:?} from {o:?} along {d:?}"),
         }
@@ -239,11 +236,7 @@ fn same_result_for_any_thread_count() {
     let tw = vec![400.0; c.len()];
     let fs = FreeStream::with_speed_ratio(20.0, 1e19, 200.0);
     let run = |threads| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| fm(40_000, 8).solve(&grid, &tw, &fs).unwrap())
+        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| fm(40_000, 8).solve(&grid, &tw, &fs).unwrap())
     };
     let (a, b) = (run(1), run(3));
     assert_eq!(a.force_N, b.force_N);
@@ -360,7 +353,6 @@ fn projected_area_of_spheres() {
     let a = projected_area(&grid, 1024);
     assert!((a / (PI * r * r) - 1.0).abs() < 1e-3, "{a}");
 }
-
 
 #[test]
 fn loth_2008_sphere_drag_has_its_limits_and_the_nexus() {

@@ -13,11 +13,7 @@ fn flow(dir: &Path, args: &[&str]) -> (i32, String, String) {
         .args(args)
         .output()
         .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -33,8 +29,18 @@ fn single_sphere_prints_the_contract_and_matches_the_closed_form() {
     let (code, out, err) = flow(
         &d,
         &[
-            "--sphere-radius-m", "25e-6", "--speed-m-s", "23730", "--temperature-K", "200",
-            "--number-density-m3", "1e19", "--wall-temperature-K", "300", "--molecules", "400000",
+            "--sphere-radius-m",
+            "25e-6",
+            "--speed-m-s",
+            "23730",
+            "--temperature-K",
+            "200",
+            "--number-density-m3",
+            "1e19",
+            "--wall-temperature-K",
+            "300",
+            "--molecules",
+            "400000",
         ],
     );
     assert_eq!(code, 0, "{err}");

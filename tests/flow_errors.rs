@@ -38,9 +38,7 @@ fn free_molecular_calibration(molecules: u64, seeds: u64) -> (Calibration, Calib
     let (d_exact, q_exact) = sphere_loads(&fs, r, tw);
     let (mut d, mut de, mut q, mut qe) = (vec![], vec![], vec![], vec![]);
     for seed in 0..seeds {
-        let sol = FreeMolecular { molecules, batches: 32, seed: 1000 + seed, max_reflections: 10_000 }
-            .solve(&grid, &[tw], &fs)
-            .unwrap();
+        let sol = FreeMolecular { molecules, batches: 32, seed: 1000 + seed, max_reflections: 10_000 }.solve(&grid, &[tw], &fs).unwrap();
         d.push(sol.total_force_N[0]);
         de.push(sol.total_force_err_N[0]);
         q.push(sol.total_heat_W);

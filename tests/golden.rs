@@ -30,12 +30,7 @@ fn golden_dir() -> PathBuf {
 
 fn run_stage(exe: &str, dir: &Path) {
     let mut c = std::process::Command::new(exe);
-    c.arg("--config")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml"))
-        .arg("--scene")
-        .arg("small")
-        .arg("--run-dir")
-        .arg(dir);
+    c.arg("--config").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).arg("--scene").arg("small").arg("--run-dir").arg(dir);
     for s in SETS {
         c.arg("--set").arg(s);
     }
@@ -62,7 +57,7 @@ fn compare(file: &str, new_dir: &Path) -> Vec<String> {
             .zip(want)
             .map(|(a, b)| if a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()) { 0.0 } else { (a - b).abs() })
             .fold(0.0, f64::max);
-        if !(worst <= TOLERANCE * scale) {
+        if worst > TOLERANCE * scale || worst.is_nan() {
             problems.push(format!("{file}: {name} differs by {worst:e} (scale {scale:e})"));
         }
     }

@@ -1,7 +1,7 @@
 //! Artifacts: round trip of every schema, provenance, atomic writes, bad inputs.
 
 use dustball::aggregate::read_aggregate;
-use dustball::io::schema::{DType, ALL, AGGREGATE};
+use dustball::io::schema::{DType, AGGREGATE, ALL};
 use dustball::io::{read_table, write_table, ArtifactMeta, ColumnData};
 use dustball::{Config, Error};
 use std::path::PathBuf;

@@ -119,9 +119,7 @@ fn eq11_conserves_energy_between_grains_and_vanishes_in_equilibrium() {
     let temps: Vec<f64> = (0..c.len()).map(|_| 300.0 + 1500.0 * rng.random::<f64>()).collect();
     let q = radiative_heat(&vf, &area, &temps, eps, t_env);
     let total: f64 = q.iter().sum();
-    let env: f64 = (0..c.len())
-        .map(|i| STEFAN_BOLTZMANN * eps * area[i] * vf.escape[i] * (t_env.powi(4) - temps[i].powi(4)))
-        .sum();
+    let env: f64 = (0..c.len()).map(|i| STEFAN_BOLTZMANN * eps * area[i] * vf.escape[i] * (t_env.powi(4) - temps[i].powi(4))).sum();
     assert!((total - env).abs() < 1e-12 * env.abs(), "{total} vs {env}");
     // everything at T_env: no net flux, up to the view factors' statistical error
     let q = radiative_heat(&vf, &area, &vec![t_env; c.len()], eps, t_env);

@@ -9,11 +9,7 @@ fn blob(n: usize, seed: u64, stretch: [f64; 3]) -> Grains {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let pos = (0..n)
         .map(|_| {
-            [
-                stretch[0] * (rng.random::<f64>() - 0.5),
-                stretch[1] * (rng.random::<f64>() - 0.5),
-                stretch[2] * (rng.random::<f64>() - 0.5),
-            ]
+            [stretch[0] * (rng.random::<f64>() - 0.5), stretch[1] * (rng.random::<f64>() - 0.5), stretch[2] * (rng.random::<f64>() - 0.5)]
         })
         .collect();
     let radius = (0..n).map(|_| 20e-6 + 10e-6 * rng.random::<f64>()).collect();
@@ -150,5 +146,3 @@ fn constant_force_and_torque_about_a_principal_axis_integrate_exactly() {
     assert!((ft[0] - g.mass.iter().sum::<f64>() * 9.8).abs() < 1e-12 * ft[0]);
     assert!(norm(tt) < 1e-12 * ft[0] * 1e-3, "gravity-like loads give no torque: {tt:?}");
 }
-
-

@@ -189,11 +189,7 @@ impl<'a> Builder<'a> {
                 for x in &mut w {
                     *x /= wn;
                 }
-                let c2 = [
-                    cp[0] + along * e[0] + h * w[0],
-                    cp[1] + along * e[1] + h * w[1],
-                    cp[2] + along * e[2] + h * w[2],
-                ];
+                let c2 = [cp[0] + along * e[0] + h * w[0], cp[1] + along * e[1] + h * w[1], cp[2] + along * e[2] + h * w[2]];
                 if self.overlapping(&c2, r_new, &[parent, j]).is_empty() {
                     Some((c2, vec![parent as u32, j as u32]))
                 } else {
@@ -333,7 +329,7 @@ pub fn build_once(cfg: &Config, r_s: f64, progress: &dyn Fn(usize)) -> Result<Ag
             }
         };
         b.insert(placed.0, r, m, placed.1);
-        if b.pos.len() % 1024 == 0 {
+        if b.pos.len().is_multiple_of(1024) {
             progress(b.pos.len());
         }
         if next_check < CHECKS.len() && b.total_mass >= CHECKS[next_check] * a.mass_kg {

@@ -44,9 +44,7 @@ pub fn meteoroid_radius(mass: f64, density: f64, porosity: f64) -> f64 {
 /// Draws one grain mass from the configured distribution.
 pub fn sample_mass<R: rand::Rng>(a: &Aggregate, rng: &mut R) -> f64 {
     match a.mass_distribution {
-        MassDistribution::PowerLaw => {
-            power_law_quantile(rng.random::<f64>(), a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index)
-        }
+        MassDistribution::PowerLaw => power_law_quantile(rng.random::<f64>(), a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index),
         MassDistribution::Constant => a.constant_grain_mass_kg,
         MassDistribution::Gaussian => loop {
             // Box–Muller, truncated to [m_l, m_u] by rejection.

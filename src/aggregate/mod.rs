@@ -83,11 +83,5 @@ pub fn read_aggregate(path: &Path) -> Result<Grains> {
     let t = crate::io::read_table(path, &AGGREGATE)?;
     let (x, y, z) = (t.f64("x_m"), t.f64("y_m"), t.f64("z_m"));
     let position = (0..t.rows).map(|i| [x[i], y[i], z[i]]).collect();
-    Ok(Grains {
-        id: t.u32("grain_id").to_vec(),
-        position,
-        radius: t.f64("radius_m").to_vec(),
-        mass: t.f64("mass_kg").to_vec(),
-        table: t,
-    })
+    Ok(Grains { id: t.u32("grain_id").to_vec(), position, radius: t.f64("radius_m").to_vec(), mass: t.f64("mass_kg").to_vec(), table: t })
 }

@@ -28,11 +28,7 @@ pub fn nrlmsise00(cfg: &config::Atmosphere, height_m: f64) -> Result<AirState> {
 /// NRLMSISE-00 (gtd7) for a fully specified model input, in SI units.
 pub fn evaluate_input(model: &Model, input: &Input<f64>) -> AirState {
     let out = model.gtd7(input);
-    AirState {
-        density_kg_m3: out.total_mass,
-        n2_number_density_m3: out.molecular_nitrogen,
-        temperature_K: out.temperature,
-    }
+    AirState { density_kg_m3: out.total_mass, n2_number_density_m3: out.molecular_nitrogen, temperature_K: out.temperature }
 }
 
 fn evaluate(model: &Model, cfg: &config::Atmosphere, t: crate::time::UtcTime, height_m: f64) -> AirState {
@@ -78,10 +74,7 @@ impl AtmosphereTable {
         for i in 0..n {
             let s = evaluate(&model, cfg, t, min_m + i as f64 * step_m);
             if !(s.density_kg_m3 > 0.0 && s.n2_number_density_m3 > 0.0 && s.temperature_K > 0.0) {
-                return Err(Error::Numerical(format!(
-                    "NRLMSISE-00 gave a non-positive state at {} m: {s:?}",
-                    min_m + i as f64 * step_m
-                )));
+                return Err(Error::Numerical(format!("NRLMSISE-00 gave a non-positive state at {} m: {s:?}", min_m + i as f64 * step_m)));
             }
             ln_density.push(s.density_kg_m3.ln());
             ln_n2.push(s.n2_number_density_m3.ln());

@@ -34,8 +34,21 @@ pub struct Config {
 }
 
 /// Names of the sections, in file order.
-pub const SECTIONS: &[&str] =
-    &["material", "aggregate", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling", "entry", "ablation", "products", "fit"];
+pub const SECTIONS: &[&str] = &[
+    "material",
+    "aggregate",
+    "atmosphere",
+    "trajectory",
+    "flow",
+    "radiation",
+    "dem",
+    "thermal",
+    "coupling",
+    "entry",
+    "ablation",
+    "products",
+    "fit",
+];
 
 /// Where a config comes from: a base file, an optional scene and `--set` overrides.
 #[derive(Debug, Clone, Default)]
@@ -69,9 +82,8 @@ impl Config {
 
     /// Parses TOML text (no scene, no overrides) and validates it.
     pub fn from_toml_str(text: &str, name: &str) -> Result<Config> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| Error::ConfigParse { source_name: name.into(), message: e.to_string() })?;
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| Error::ConfigParse { source_name: name.into(), message: e.to_string() })?;
         let cfg = Self::from_table(table, name)?;
         cfg.validate()?;
         Ok(cfg)
@@ -144,14 +156,9 @@ pub fn scene_path(base: &Path, scene: &str) -> PathBuf {
 }
 
 fn read_table(path: &Path) -> Result<toml::Table> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::ConfigParse {
-        source_name: path.display().to_string(),
-        message: format!("cannot read the file: {e}"),
-    })?;
-    text.parse::<toml::Table>().map_err(|e| Error::ConfigParse {
-        source_name: path.display().to_string(),
-        message: e.to_string(),
-    })
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::ConfigParse { source_name: path.display().to_string(), message: format!("cannot read the file: {e}") })?;
+    text.parse::<toml::Table>().map_err(|e| Error::ConfigParse { source_name: path.display().to_string(), message: e.to_string() })
 }
 
 /// Deep merge: tables merge key by key, anything else is replaced.
@@ -175,9 +182,9 @@ fn apply_set(table: &mut toml::Table, set: &str) -> Result<()> {
     if parts.len() < 2 || parts.iter().any(|p| p.is_empty()) {
         return Err(bad("the key must be section.key, e.g. aggregate.porosity"));
     }
-    let parsed: toml::Table = format!("v = {}", value.trim()).parse().map_err(|_| {
-        bad("the value must be a TOML value: numbers as they are, strings quoted, e.g. trajectory.earth='\"flat\"'")
-    })?;
+    let parsed: toml::Table = format!("v = {}", value.trim())
+        .parse()
+        .map_err(|_| bad("the value must be a TOML value: numbers as they are, strings quoted, e.g. trajectory.earth='\"flat\"'"))?;
     let value = parsed.get("v").cloned().ok_or_else(|| bad("empty value"))?;
     let mut t = table;
     for p in &parts[..parts.len() - 1] {
@@ -198,7 +205,11 @@ fn explain_serde(path: &str, inner: &str) -> String {
     if let Some(rest) = inner.strip_prefix("unknown field `") {
         let field = rest.split('`').next().unwrap_or("");
         let key = if path == "." || path.is_empty() || path == field || path.ends_with(&format!(".{field}")) {
-            if path == "." || path.is_empty() { field.to_string() } else { path.to_string() }
+            if path == "." || path.is_empty() {
+                field.to_string()
+            } else {
+                path.to_string()
+            }
         } else {
             format!("{path}.{field}")
         };

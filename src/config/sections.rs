@@ -139,14 +139,7 @@ pub struct Atmosphere {
 
 impl Default for Atmosphere {
     fn default() -> Self {
-        Atmosphere {
-            date_utc: "2005-10-08T16:05:00Z".into(),
-            latitude_deg: 49.91,
-            longitude_deg: 14.78,
-            f107: 78.8,
-            f107a: 94.2,
-            ap: 26.0,
-        }
+        Atmosphere { date_utc: "2005-10-08T16:05:00Z".into(), latitude_deg: 49.91, longitude_deg: 14.78, f107: 78.8, f107a: 94.2, ap: 26.0 }
     }
 }
 

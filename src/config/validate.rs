@@ -14,11 +14,19 @@ pub fn num(v: f64) -> String {
 }
 
 fn positive(key: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(Error::value(key, num(v), "must be a finite number > 0")) }
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::value(key, num(v), "must be a finite number > 0"))
+    }
 }
 
 fn non_negative(key: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(Error::value(key, num(v), "must be a finite number >= 0")) }
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::value(key, num(v), "must be a finite number >= 0"))
+    }
 }
 
 fn within(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> Result<()> {
@@ -27,13 +35,7 @@ fn within(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> 
     if v.is_finite() && ok_lo && ok_hi {
         Ok(())
     } else {
-        let range = format!(
-            "must lie in {}{}, {}{}",
-            if lo_open { "(" } else { "[" },
-            num(lo),
-            num(hi),
-            if hi_open { ")" } else { "]" }
-        );
+        let range = format!("must lie in {}{}, {}{}", if lo_open { "(" } else { "[" }, num(lo), num(hi), if hi_open { ")" } else { "]" });
         Err(Error::value(key, num(v), &range))
     }
 }
@@ -95,11 +97,7 @@ impl Config {
             MassDistribution::PowerLaw => {}
         }
         if a.mass_kg < a.grain_mass_max_kg.max(a.constant_grain_mass_kg) {
-            return Err(Error::value(
-                "aggregate.mass_kg",
-                num(a.mass_kg),
-                "must be at least one grain mass (aggregate.grain_mass_max_kg)",
-            ));
+            return Err(Error::value("aggregate.mass_kg", num(a.mass_kg), "must be at least one grain mass (aggregate.grain_mass_max_kg)"));
         }
         within("aggregate.porosity_tolerance", a.porosity_tolerance, 0.0, 0.1, true, false)?;
         if a.max_builds == 0 {
@@ -149,11 +147,7 @@ impl Config {
             return Err(Error::value("flow.batches", f.batches, "must lie in [2, 4096]"));
         }
         if f.molecules < f.batches as u64 {
-            return Err(Error::value(
-                "flow.molecules",
-                f.molecules,
-                &format!("must be at least flow.batches = {}", f.batches),
-            ));
+            return Err(Error::value("flow.molecules", f.molecules, &format!("must be at least flow.batches = {}", f.batches)));
         }
         if f.max_reflections == 0 {
             return Err(Error::value("flow.max_reflections", 0, "must be >= 1"));
@@ -209,7 +203,7 @@ impl Config {
             return Err(Error::value("coupling.dem_steps_per_transient_step", "0", "must be an integer >= 1"));
         }
         if c.rigid_probe_steps < 10 {
-            return Err(Error::value("coupling.rigid_probe_steps", &c.rigid_probe_steps.to_string(), "must be an integer >= 10"));
+            return Err(Error::value("coupling.rigid_probe_steps", c.rigid_probe_steps, "must be an integer >= 10"));
         }
         positive("thermal.tolerance", self.thermal.tolerance)?;
         positive("thermal.step_s", self.thermal.step_s)?;

@@ -5,7 +5,7 @@
 //! velocity Verlet with every force of the half-step velocities.
 
 use super::contact::implicit::{relax_dampers, Body, DamperFactors};
-use super::contact::ringl_urbassek::{contact, normal_force_with, ContactLaw, Pair, PairConstants, ContactResult};
+use super::contact::ringl_urbassek::{contact, normal_force_with, ContactLaw, ContactResult, Pair, PairConstants};
 use super::contact::{adhesion_force, equilibrium_overlap, reduced_radius};
 use crate::error::{Error, Result};
 
@@ -53,11 +53,12 @@ fn kinetic(m: [f64; 2], inertia: [f64; 2], v: &[[f64; 3]; 2], w: &[[f64; 3]; 2])
 /// Simulates one collision.
 pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     let (ri, rj) = (c.radius_i_m, c.radius_j_m);
-    let m = [c.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * ri.powi(3), c.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * rj.powi(3)];
+    let m =
+        [c.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * ri.powi(3), c.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * rj.powi(3)];
     let inertia = [0.4 * m[0] * ri * ri, 0.4 * m[1] * rj * rj];
     let total = m[0] + m[1];
     let b = c.impact_parameter_m;
-    if !(b.abs() < ri + rj) {
+    if b.is_nan() || b.abs() >= ri + rj {
         return Err(Error::Usage(format!("--impact-parameter-m {b} must be smaller than the sum of the radii {}", ri + rj)));
     }
     let sep = ((ri + rj) * (ri + rj) - b * b).sqrt();

@@ -13,8 +13,8 @@
 
 use super::system::Grains;
 
-use crate::geometry::vec3::{cross, mat_mul, mat_t_vec, mat_vec, V3};
 pub use crate::geometry::vec3::M3;
+use crate::geometry::vec3::{cross, mat_mul, mat_t_vec, mat_vec, V3};
 
 /// The nearest-to-hand orthonormal matrix: Gram–Schmidt on the columns.
 fn orthonormalized(m: &M3) -> M3 {
@@ -134,11 +134,7 @@ impl RigidBody {
                 row[2] = -row[2];
             }
         }
-        let body_positions = g
-            .position
-            .iter()
-            .map(|x| mat_t_vec(&axes, [x[0] - com[0], x[1] - com[1], x[2] - com[2]]))
-            .collect();
+        let body_positions = g.position.iter().map(|x| mat_t_vec(&axes, [x[0] - com[0], x[1] - com[1], x[2] - com[2]])).collect();
         RigidBody {
             mass_kg: mass,
             centre_m: com,

@@ -326,8 +326,7 @@ fn chunked_sum(n: usize, parallel: bool, f: &(dyn Fn(usize) -> (f64, f64) + Sync
         a
     };
     let chunks = n.div_ceil(CHUNK);
-    let parts: Vec<(f64, f64)> =
-        if parallel { (0..chunks).into_par_iter().map(chunk).collect() } else { (0..chunks).map(chunk).collect() };
+    let parts: Vec<(f64, f64)> = if parallel { (0..chunks).into_par_iter().map(chunk).collect() } else { (0..chunks).map(chunk).collect() };
     parts.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
 }
 
@@ -545,7 +544,11 @@ impl Dem {
                     0
                 } else {
                     p.in_contact = true;
-                    if vn < v_stick { 1 } else { 2 }
+                    if vn < v_stick {
+                        1
+                    } else {
+                        2
+                    }
                 }
             };
             if implicit {
@@ -603,10 +606,13 @@ impl Dem {
                 .zip(self.out_torque_j.par_iter_mut())
                 .enumerate()
                 .with_min_len(CHUNK)
-                .fold(|| none, |a, (idx, (((p, k), o), tj))| {
-                    let (ev, rel, capped, res) = eval(p, k, o, tj);
-                    tally(a, (ev, rel, capped, res, idx))
-                })
+                .fold(
+                    || none,
+                    |a, (idx, (((p, k), o), tj))| {
+                        let (ev, rel, capped, res) = eval(p, k, o, tj);
+                        tally(a, (ev, rel, capped, res, idx))
+                    },
+                )
                 .reduce(|| none, merge)
         } else {
             let mut a = none;
@@ -688,13 +694,8 @@ impl Dem {
                 .with_min_len(CHUNK)
                 .for_each(|(i, (((f, t), v), w))| sum(i, f, t, v, w));
         } else {
-            for (i, (((f, t), v), w)) in self
-                .force
-                .iter_mut()
-                .zip(self.torque.iter_mut())
-                .zip(g.velocity.iter_mut())
-                .zip(g.angular_velocity.iter_mut())
-                .enumerate()
+            for (i, (((f, t), v), w)) in
+                self.force.iter_mut().zip(self.torque.iter_mut()).zip(g.velocity.iter_mut()).zip(g.angular_velocity.iter_mut()).enumerate()
             {
                 sum(i, f, t, v, w);
             }
@@ -736,7 +737,11 @@ impl Dem {
         let p = &self.pairs[k];
         let (a, b) = (&self.grains.position[p.i as usize], &self.grains.position[p.j as usize]);
         let dd = d2(a, b);
-        if dd >= p.r_sum * p.r_sum || dd == 0.0 { -1.0 } else { p.r_sum - dd.sqrt() }
+        if dd >= p.r_sum * p.r_sum || dd == 0.0 {
+            -1.0
+        } else {
+            p.r_sum - dd.sqrt()
+        }
     }
 
     /// The largest overlap relative to the reduced radius, with its pair, as
@@ -751,11 +756,8 @@ impl Dem {
         let g = &self.grains;
         let dt = self.time_step_s;
         let bad = |i: &usize| !(g.position[*i].iter().chain(&g.velocity[*i]).chain(&g.angular_velocity[*i]).all(|v| v.is_finite()));
-        let first_bad = if self.parallel {
-            (0..g.len()).into_par_iter().with_min_len(CHUNK).find_first(bad)
-        } else {
-            (0..g.len()).find(bad)
-        };
+        let first_bad =
+            if self.parallel { (0..g.len()).into_par_iter().with_min_len(CHUNK).find_first(bad) } else { (0..g.len()).find(bad) };
         if let Some(i) = first_bad {
             return Err(Error::Numerical(format!(
                 "DEM step {} (t = {} s, time step {} s): grain {i} has a non-finite state",
@@ -834,7 +836,14 @@ impl Dem {
                     .with_min_len(CHUNK)
                     .for_each(|(i, x)| kick(i, x));
             } else {
-                for (i, x) in g.velocity.iter_mut().zip(g.angular_velocity.iter_mut()).zip(self.fric_dv.iter_mut()).zip(self.fric_dw.iter_mut()).enumerate() {
+                for (i, x) in g
+                    .velocity
+                    .iter_mut()
+                    .zip(g.angular_velocity.iter_mut())
+                    .zip(self.fric_dv.iter_mut())
+                    .zip(self.fric_dw.iter_mut())
+                    .enumerate()
+                {
                     kick(i, x);
                 }
             }
@@ -915,7 +924,14 @@ impl Dem {
                 .zip(&self.consts)
                 .map(|(p, k)| {
                     let (i, j) = (p.i as usize, p.j as usize);
-                    DamperFactors::new(law, k, (g.radius[i], g.radius[j]), (g.inv_mass[i], g.inv_inertia[i]), (g.inv_mass[j], g.inv_inertia[j]), dt)
+                    DamperFactors::new(
+                        law,
+                        k,
+                        (g.radius[i], g.radius[j]),
+                        (g.inv_mass[i], g.inv_inertia[i]),
+                        (g.inv_mass[j], g.inv_inertia[j]),
+                        dt,
+                    )
                 })
                 .collect();
             self.damper_dt = dt;
@@ -952,8 +968,11 @@ impl Dem {
         let block = |b: usize| {
             self.block_order[self.block_start[b] as usize..self.block_start[b + 1] as usize].iter().map(|&k| relax(k)).sum::<u64>()
         };
-        let mut yielding =
-            if self.parallel && blocks > 1 { (0..blocks).into_par_iter().map(block).sum::<u64>() } else { (0..blocks).map(block).sum::<u64>() };
+        let mut yielding = if self.parallel && blocks > 1 {
+            (0..blocks).into_par_iter().map(block).sum::<u64>()
+        } else {
+            (0..blocks).map(block).sum::<u64>()
+        };
         for c in 0..self.colour_start.len() - 1 {
             let class = &self.colour_order[self.colour_start[c] as usize..self.colour_start[c + 1] as usize];
             // the spill class (pairs without a free colour) may share grains: serial
@@ -1043,7 +1062,7 @@ impl Dem {
                 (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]).sqrt()
             )));
         }
-        if self.counters.steps % self.check_interval == 0 {
+        if self.counters.steps.is_multiple_of(self.check_interval) {
             let t = std::time::Instant::now();
             let r = self.check();
             self.timers.check_s += t.elapsed().as_secs_f64();

@@ -415,11 +415,7 @@ impl State {
             probe_yielding_fraction: f64::NAN,
             counts: Counts::default(),
             porosity: f64::NAN,
-            budget: Budget {
-                initial_mass_kg: m0,
-                initial_heat_content_J: mass.iter().map(|m| cp * m * t0).sum(),
-                ..Default::default()
-            },
+            budget: Budget { initial_mass_kg: m0, initial_heat_content_J: mass.iter().map(|m| cp * m * t0).sum(), ..Default::default() },
             separated: Separated::default(),
             history: vec![],
             next_snapshot_s: 0.0,
@@ -492,7 +488,8 @@ impl State {
                 escape.push(esc);
                 buried.push(vf.buried[i]);
             }
-            self.vf = Some(ViewFactors { rays_per_grain: vf.rays_per_grain, row_start, to, value, escape, buried, wall_time_s: vf.wall_time_s });
+            self.vf =
+                Some(ViewFactors { rays_per_grain: vf.rays_per_grain, row_start, to, value, escape, buried, wall_time_s: vf.wall_time_s });
             self.vf_version += 1;
         }
         fn pick<T: Copy>(v: &[T], keep: &[usize]) -> Vec<T> {
@@ -541,6 +538,8 @@ fn set_mass(g: &mut DemGrains, i: usize, m: f64) {
 }
 
 /// What moves the grains during a transient: one rigid body, or the DEM.
+/// (One per transient: the variants' sizes do not matter.)
+#[allow(clippy::large_enum_variant)]
 enum Motion {
     Rigid { body: RigidBody, grains: DemGrains },
     Dem(Box<Dem>),
@@ -600,7 +599,8 @@ pub fn run(
         let mut heat_pending = 0.0;
         loop {
             let n = state.len();
-            let dt = if rigid { cfg.coupling.transient_step_s } else { cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s };
+            let dt =
+                if rigid { cfg.coupling.transient_step_s } else { cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s };
             // loads: rescaled flow forces plus the fictitious force of the frame
             let in_largest: Vec<bool> = labels.iter().map(|&l| l == 0).collect();
             let mut f_largest = [0.0; 3];
@@ -730,15 +730,20 @@ pub fn run(
                 state.next_snapshot_s += cfg.entry.snapshot_interval_s;
             }
             // does the transient end?
-            let at = AtSolution { positions_m: std::mem::take(&mut state.at_positions), density_kg_m3: state.at_density, speed_m_s: state.at_speed };
+            let at = AtSolution {
+                positions_m: std::mem::take(&mut state.at_positions),
+                density_kg_m3: state.at_density,
+                speed_m_s: state.at_speed,
+            };
             reason = renewal(&cfg.coupling, &at, &state.position, fs_now.density(), speed);
             state.at_positions = at.positions_m;
             temperature_renewal = (fs_now.temperature_K / state.at_temperature - 1.0).abs() > cfg.coupling.temperature_change;
             // the rotation condition (docs/model.md): the followed fragment turned by more than the set angle
             let turned = state.rotation_since_solution_rad > cfg.coupling.rotation_angle_deg.to_radians();
-            let out_of_domain = state.position.iter().any(|p| {
-                p[0] < x_front || p[0] > x_front + cfg.flow.domain_size_m || p[1].abs() > half || p[2].abs() > half
-            });
+            let out_of_domain = state
+                .position
+                .iter()
+                .any(|p| p[0] < x_front || p[0] > x_front + cfg.flow.domain_size_m || p[1].abs() > half || p[2].abs() > half);
             let ablated = (0..n).any(|i| state.mass[i] < 1e-3 * state.initial_mass[i]);
             let low = h < cfg.entry.min_height_m;
             let budget = !rigid && cfg.entry.max_dem_time_s.is_some_and(|t| state.dem_time_s >= t);
@@ -778,18 +783,11 @@ pub fn run(
 /// One backward-Euler heat step of length `dt` with the transient's loads
 /// (convection rescaled by `kq`), the current contacts and the view factors;
 /// the ablated mass leaves the grains (and their inertia in the mechanics).
-fn heat_step(
-    setup: &Setup,
-    state: &mut State,
-    mech: &mut Motion,
-    contacts: &[(u32, u32, f64, f64)],
-    kq: f64,
-    dt: f64,
-) -> Result<()> {
+fn heat_step(setup: &Setup, state: &mut State, mech: &mut Motion, contacts: &[(u32, u32, f64, f64)], kq: f64, dt: f64) -> Result<()> {
     let cfg = &setup.cfg;
     let cp = cfg.material.specific_heat_J_kg_K;
     let n = state.len();
-            let t = Instant::now();
+    let t = Instant::now();
     let conv: Vec<f64> = state.flow_heat.iter().map(|q| q * kq).collect();
     let k_c = cfg.material.conductivity_W_m_K;
     let cond: Vec<(u32, u32, f64)> = contacts.iter().map(|&(i, j, d, r)| (i, j, contact_conductance(k_c, d, r))).collect();
@@ -846,7 +844,7 @@ fn boundary(
     let dem = Dem::new(setup.law, state.dem_grains(rho), cfg.dem.time_step_s, setup.sticking_speed_m_s);
     let contacts = dem.contacts();
     let (mut labels, mut sizes) = fragments(state.len(), &contacts);
-        // re-centre and re-base the frame on the largest fragment
+    // re-centre and re-base the frame on the largest fragment
     if !state.is_empty() {
         let in_largest: Vec<bool> = labels.iter().map(|&l| l == 0).collect();
         let c = centre_of_mass(&state.position, &state.mass, Some(&in_largest));
@@ -870,7 +868,10 @@ fn boundary(
     let out: Vec<bool> = (0..state.len())
         .map(|i| {
             let p = state.position[i];
-            p[0] < x_front || p[0] > x_front + cfg.flow.domain_size_m || p[1].abs() > half || p[2].abs() > half
+            p[0] < x_front
+                || p[0] > x_front + cfg.flow.domain_size_m
+                || p[1].abs() > half
+                || p[2].abs() > half
                 || state.mass[i] < 1e-3 * state.initial_mass[i]
         })
         .collect();
@@ -892,9 +893,8 @@ fn boundary(
         let dem = Dem::new(setup.law, state.dem_grains(rho), cfg.dem.time_step_s, setup.sticking_speed_m_s);
         (labels, sizes) = fragments(state.len(), &dem.contacts());
     }
-    let ending = ending.or_else(|| {
-        (sizes.first().copied().unwrap_or(0) <= cfg.entry.disintegrated_max_grains).then_some(Ending::Disintegrated)
-    });
+    let ending =
+        ending.or_else(|| (sizes.first().copied().unwrap_or(0) <= cfg.entry.disintegrated_max_grains).then_some(Ending::Disintegrated));
     if let Some(e) = ending {
         let all = vec![true; state.len()];
         state.frame = (frame.origin_m, frame.velocity_m_s, frame.acceleration_m_s2, frame.time_s);

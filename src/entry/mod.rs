@@ -17,8 +17,7 @@ use std::path::Path;
 pub const STAGE: &str = "dustball-entry";
 /// Sections the entry stage reads (the coupled mode reads them all; the
 /// instant break-up a subset, but one list keeps the Makefile's stamps simple).
-pub const SECTIONS: &[&str] =
-    &["material", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling", "entry"];
+pub const SECTIONS: &[&str] = &["material", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling", "entry"];
 
 /// The separated grains, in the `separated.parquet` schema.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -71,19 +71,17 @@ pub fn write_checkpoint(path: &Path, s: &State, vf_changed: bool) -> Result<()> 
                 .map_err(|e| Error::io(&vp, format!("checkpoint: {e}")))
         })?;
     }
-    write_atomic(path, |f| {
-        bincode::serialize_into(std::io::BufWriter::new(f), s).map_err(|e| Error::io(path, format!("checkpoint: {e}")))
-    })
+    write_atomic(path, |f| bincode::serialize_into(std::io::BufWriter::new(f), s).map_err(|e| Error::io(path, format!("checkpoint: {e}"))))
 }
 
 pub fn read_checkpoint(path: &Path) -> Result<State> {
     let f = std::fs::File::open(path).map_err(|e| Error::input(path, format!("cannot open the checkpoint to resume from: {e}")))?;
-    let mut s: State = bincode::deserialize_from(std::io::BufReader::new(f))
-        .map_err(|e| Error::input(path, format!("not a readable checkpoint: {e}")))?;
+    let mut s: State =
+        bincode::deserialize_from(std::io::BufReader::new(f)).map_err(|e| Error::input(path, format!("not a readable checkpoint: {e}")))?;
     let vp = view_factor_path(path);
     let f = std::fs::File::open(&vp).map_err(|e| Error::input(&vp, format!("cannot open the checkpoint's view factors: {e}")))?;
-    let (count, vf): (u64, Option<crate::radiation::ViewFactors>) = bincode::deserialize_from(std::io::BufReader::new(f))
-        .map_err(|e| Error::input(&vp, format!("not readable view factors: {e}")))?;
+    let (count, vf): (u64, Option<crate::radiation::ViewFactors>) =
+        bincode::deserialize_from(std::io::BufReader::new(f)).map_err(|e| Error::input(&vp, format!("not readable view factors: {e}")))?;
     if count != s.vf_version {
         return Err(Error::input(&vp, format!("view factors of version {count}, the checkpoint needs version {}", s.vf_version)));
     }
@@ -108,9 +106,7 @@ pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMe
     let h0 = cfg.trajectory.initial_height_m;
     let span = (h0 - cfg.entry.min_height_m).max(1.0);
     let pb = if opts.progress { indicatif::ProgressBar::new(span as u64) } else { indicatif::ProgressBar::hidden() };
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {msg}  {elapsed_precise} (eta {eta})").expect("template"),
-    );
+    pb.set_style(indicatif::ProgressStyle::with_template("{bar:30} {msg}  {elapsed_precise} (eta {eta})").expect("template"));
     let mut last_ckpt = Instant::now();
     let interval = cfg.entry.checkpoint_interval_s;
     let mut final_snapshot: Option<(Vec<[f64; 3]>, Vec<f64>, Vec<f64>, Vec<u32>)> = None;
@@ -413,8 +409,17 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
         Some(ColumnData::Bool(v)) => v.clone(),
         _ => return Err(Error::input(path, "column `rigid` must be boolean")),
     };
-    let (time, h, v, rho, x, y, z, dec, por) =
-        (f("time_s"), f("height_m"), f("speed_m_s"), f("density_kg_m3"), f("x_m"), f("y_m"), f("z_m"), f("deceleration_m_s2"), f("porosity"));
+    let (time, h, v, rho, x, y, z, dec, por) = (
+        f("time_s"),
+        f("height_m"),
+        f("speed_m_s"),
+        f("density_kg_m3"),
+        f("x_m"),
+        f("y_m"),
+        f("z_m"),
+        f("deceleration_m_s2"),
+        f("porosity"),
+    );
     let (rg, creep) = (f("radius_of_gyration_m"), f("creep_speed_m_s"));
     let (bonds, formed, broken, sup, yielding, largest, frags, inside) = (
         u("bonds"),
@@ -429,7 +434,8 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
     let (rot, tmin, tmean, tmax, lost) =
         (f("rotation_frequency_Hz"), f("temperature_min_K"), f("temperature_mean_K"), f("temperature_max_K"), f("mass_lost_kg"));
     let (sol, resc, vfs) = (u("flow_solutions"), u("flow_rescalings"), u("view_factor_solutions"));
-    let (wf, wv, wd, wr, wh, wt) = (f("wall_flow_s"), f("wall_view_factors_s"), f("wall_dem_s"), f("wall_rigid_s"), f("wall_heat_s"), f("wall_total_s"));
+    let (wf, wv, wd, wr, wh, wt) =
+        (f("wall_flow_s"), f("wall_view_factors_s"), f("wall_dem_s"), f("wall_rigid_s"), f("wall_heat_s"), f("wall_total_s"));
     Ok((0..t.rows)
         .map(|i| HistoryRow {
             time_s: time[i],
@@ -458,7 +464,14 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             flow_solutions: sol[i],
             flow_rescalings: resc[i],
             view_factor_solutions: vfs[i],
-            wall: super::coupled::WallTimes { flow_s: wf[i], view_factors_s: wv[i], dem_s: wd[i], rigid_s: wr[i], heat_s: wh[i], total_s: wt[i] },
+            wall: super::coupled::WallTimes {
+                flow_s: wf[i],
+                view_factors_s: wv[i],
+                dem_s: wd[i],
+                rigid_s: wr[i],
+                heat_s: wh[i],
+                total_s: wt[i],
+            },
         })
         .collect())
 }

@@ -47,9 +47,10 @@ pub fn read_observation(path: &Path) -> Result<Observation> {
             continue;
         }
         let parse = |s: &str, what: &str| -> Result<f64> {
-            s.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
-                Error::input(path, format!("line {}: {what} `{s}` is not a finite number", n + 1))
-            })
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| Error::input(path, format!("line {}: {what} `{s}` is not a finite number", n + 1)))
         };
         if cells.len() != 2 {
             return Err(Error::input(path, format!("line {}: expected 2 columns, found {}", n + 1, cells.len())));
@@ -110,7 +111,10 @@ pub fn evaluate(cfg: &Config, sep: &Separated, air: &AtmosphereTable, obs: &Obse
             *l *= tau / c.ablation.luminous_efficiency;
         }
     }
-    Ok((Evaluation { heat_of_ablation_J_kg: l, luminous_efficiency: tau, rms_mag: rms, objective_mag: objective, overlap_points: overlap }, lc))
+    Ok((
+        Evaluation { heat_of_ablation_J_kg: l, luminous_efficiency: tau, rms_mag: rms, objective_mag: objective, overlap_points: overlap },
+        lc,
+    ))
 }
 
 /// The result of a fit: every evaluation, the best one and its light curve.
@@ -286,7 +290,15 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
 /// A synthetic observation: the modelled light curve for heat of ablation `l`
 /// (and the configured τ), its points brighter than `limit_mag`, every `every`-th
 /// output time, with Gaussian noise of `noise_mag` (seeded).
-pub fn synthetic_observation(cfg: &Config, sep: &Separated, l: f64, noise_mag: f64, limit_mag: f64, every: usize, seed: u64) -> Result<Observation> {
+pub fn synthetic_observation(
+    cfg: &Config,
+    sep: &Separated,
+    l: f64,
+    noise_mag: f64,
+    limit_mag: f64,
+    every: usize,
+    seed: u64,
+) -> Result<Observation> {
     use rand::{RngExt, SeedableRng};
     let air = AtmosphereTable::new(&cfg.atmosphere)?;
     let mut c = cfg.clone();

@@ -118,7 +118,11 @@ pub fn sphere_drag_coefficient_loth2008(mach: f64, reynolds: f64, wall_over_gas_
         let m4 = m.powi(4);
         (cd_kn_re + m4 * cd_fm_re) / (1.0 + m4)
     } else {
-        let c_m = if m <= 1.45 { 5.0 / 3.0 + 2.0 / 3.0 * (3.0 * (m + 0.1).ln()).tanh() } else { 2.044 + 0.2 * (-1.8 * (m / 1.5).ln().powi(2)).exp() };
+        let c_m = if m <= 1.45 {
+            5.0 / 3.0 + 2.0 / 3.0 * (3.0 * (m + 0.1).ln()).tanh()
+        } else {
+            2.044 + 0.2 * (-1.8 * (m / 1.5).ln().powi(2)).exp()
+        };
         let g_m = if m < 0.89 { 1.0 - 1.525 * m.powi(4) } else { 0.0002 + 0.0008 * (12.77 * (m - 2.02)).tanh() };
         let h_m = 1.0 - 0.258 * c_m / (1.0 + 514.0 * g_m);
         24.0 / re * (1.0 + 0.15 * re.powf(0.687)) * h_m + 0.42 * c_m / (1.0 + 42500.0 * g_m / re.powf(1.16))

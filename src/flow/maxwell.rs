@@ -40,7 +40,11 @@ pub fn inflow_normal_speed<R: Rng + ?Sized>(s: f64, rng: &mut R) -> f64 {
                 normal_pair(rng).0 * std::f64::consts::FRAC_1_SQRT_2
             } else {
                 let m = (-open_uniform(rng).ln()).sqrt();
-                if rng.random::<bool>() { m } else { -m }
+                if rng.random::<bool>() {
+                    m
+                } else {
+                    -m
+                }
             };
             if w <= -s {
                 continue;
@@ -80,11 +84,7 @@ pub fn diffuse_velocity<R: Rng + ?Sized>(n: [f64; 3], sigma: f64, rng: &mut R) -
     let (g1, g2) = normal_pair(rng);
     let (t1, t2) = tangent_basis(n);
     let (a, b) = (sigma * g1, sigma * g2);
-    [
-        vn * n[0] + a * t1[0] + b * t2[0],
-        vn * n[1] + a * t1[1] + b * t2[1],
-        vn * n[2] + a * t1[2] + b * t2[2],
-    ]
+    [vn * n[0] + a * t1[0] + b * t2[0], vn * n[1] + a * t1[1] + b * t2[1], vn * n[2] + a * t1[2] + b * t2[2]]
 }
 
 /// A uniform point of the unit disc (rejection from the square: no trigonometry).
@@ -132,15 +132,17 @@ pub fn rotational_energy<R: Rng + ?Sized>(k_t: f64, rng: &mut R) -> f64 {
 /// along n, 3kT_w/m of energy) — and the re-emitted velocity and rotational
 /// energy, sampled. The tally's mean equals that of the sample, with less
 /// noise. Shared by the free-molecular and the DSMC solver.
-pub fn diffuse_reemission<R: Rng + ?Sized>(v: [f64; 3], e_rot_per_kg: f64, n: [f64; 3], sigma_wall: f64, rng: &mut R) -> ([f64; 4], [f64; 3], f64) {
+pub fn diffuse_reemission<R: Rng + ?Sized>(
+    v: [f64; 3],
+    e_rot_per_kg: f64,
+    n: [f64; 3],
+    sigma_wall: f64,
+    rng: &mut R,
+) -> ([f64; 4], [f64; 3], f64) {
     let speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     let vn_mean = (0.5 * PI).sqrt() * sigma_wall;
-    let tally = [
-        v[0] - vn_mean * n[0],
-        v[1] - vn_mean * n[1],
-        v[2] - vn_mean * n[2],
-        0.5 * speed2 + e_rot_per_kg - 3.0 * sigma_wall * sigma_wall,
-    ];
+    let tally =
+        [v[0] - vn_mean * n[0], v[1] - vn_mean * n[1], v[2] - vn_mean * n[2], 0.5 * speed2 + e_rot_per_kg - 3.0 * sigma_wall * sigma_wall];
     let v_out = diffuse_velocity(n, sigma_wall, rng);
     let e_out = rotational_energy(sigma_wall * sigma_wall, rng);
     (tally, v_out, e_out)

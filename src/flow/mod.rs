@@ -240,11 +240,7 @@ pub fn from_batch_tallies(
 pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
     fs.validate()?;
     if wall_temperature_K.len() != grid.len() {
-        return Err(Error::Usage(format!(
-            "{} wall temperatures for {} grains",
-            wall_temperature_K.len(),
-            grid.len()
-        )));
+        return Err(Error::Usage(format!("{} wall temperatures for {} grains", wall_temperature_K.len(), grid.len())));
     }
     if let Some(t) = wall_temperature_K.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
         return Err(Error::Usage(format!("wall temperature {t} K: must be a finite number > 0")));

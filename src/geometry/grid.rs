@@ -153,7 +153,13 @@ impl SphereGrid {
                         for (k, i) in [ix, iy, iz].into_iter().enumerate() {
                             let a = lo[k] + i as f64 * cell;
                             let b = a + cell;
-                            let q = if c[k] < a { a - c[k] } else if c[k] > b { c[k] - b } else { 0.0 };
+                            let q = if c[k] < a {
+                                a - c[k]
+                            } else if c[k] > b {
+                                c[k] - b
+                            } else {
+                                0.0
+                            };
                             d2 += q * q;
                         }
                         if d2 <= re * re {
@@ -411,7 +417,7 @@ impl SphereGrid {
                 continue;
             }
             if let Some(t) = ray_sphere_entry(o, d, self.centres[s as usize], self.radii[s as usize]) {
-                if best.map_or(true, |h| t < h.t) {
+                if best.is_none_or(|h| t < h.t) {
                     best = Some(Hit { sphere: s, t });
                 }
             }

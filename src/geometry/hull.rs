@@ -20,11 +20,7 @@ pub fn hull_with_facets(points: &[[f64; 3]]) -> Option<Hull> {
     if points.len() < 4 {
         return None;
     }
-    let qh = qhull::Qh::builder()
-        .compute(true)
-        .triangulate(true)
-        .build_from_iter(points.iter().map(|p| p.to_vec()))
-        .ok()?;
+    let qh = qhull::Qh::builder().compute(true).triangulate(true).build_from_iter(points.iter().map(|p| p.to_vec())).ok()?;
     let n = points.len() as f64;
     let mut c = [0.0; 3];
     for p in points {
@@ -43,8 +39,7 @@ pub fn hull_with_facets(points: &[[f64; 3]]) -> Option<Hull> {
         let a = [vs[0][0] - c[0], vs[0][1] - c[1], vs[0][2] - c[2]];
         let b = [vs[1][0] - c[0], vs[1][1] - c[1], vs[1][2] - c[2]];
         let d = [vs[2][0] - c[0], vs[2][1] - c[1], vs[2][2] - c[2]];
-        let det = a[0] * (b[1] * d[2] - b[2] * d[1]) - a[1] * (b[0] * d[2] - b[2] * d[0])
-            + a[2] * (b[0] * d[1] - b[1] * d[0]);
+        let det = a[0] * (b[1] * d[2] - b[2] * d[1]) - a[1] * (b[0] * d[2] - b[2] * d[0]) + a[2] * (b[0] * d[1] - b[1] * d[0]);
         volume += det.abs() / 6.0;
         if let Some(nrm) = f.normal() {
             planes.push(([nrm[0], nrm[1], nrm[2]], f.offset()));
@@ -92,17 +87,10 @@ pub fn sphere_union_hull_volume(centres: &[[f64; 3]], radii: &[f64], directions:
                 }
             }
             // inscribed radius of the centre hull about the centroid
-            let r_in = h
-                .planes
-                .iter()
-                .map(|(nrm, o)| -(nrm[0] * c[0] + nrm[1] * c[1] + nrm[2] * c[2] + o))
-                .fold(f64::INFINITY, f64::min);
+            let r_in = h.planes.iter().map(|(nrm, o)| -(nrm[0] * c[0] + nrm[1] * c[1] + nrm[2] * c[2] + o)).fold(f64::INFINITY, f64::min);
             if r_in.is_finite() && r_in > 0.0 {
                 candidates.retain(|&i| {
-                    let d = ((centres[i][0] - c[0]).powi(2)
-                        + (centres[i][1] - c[1]).powi(2)
-                        + (centres[i][2] - c[2]).powi(2))
-                    .sqrt();
+                    let d = ((centres[i][0] - c[0]).powi(2) + (centres[i][1] - c[1]).powi(2) + (centres[i][2] - c[2]).powi(2)).sqrt();
                     d + radii[i] >= r_in + r_min
                 });
             }
@@ -111,11 +99,7 @@ pub fn sphere_union_hull_volume(centres: &[[f64; 3]], radii: &[f64], directions:
     let mut pts = Vec::with_capacity(candidates.len() * dirs.len());
     for &i in &candidates {
         for u in &dirs {
-            pts.push([
-                centres[i][0] + radii[i] * u[0],
-                centres[i][1] + radii[i] * u[1],
-                centres[i][2] + radii[i] * u[2],
-            ]);
+            pts.push([centres[i][0] + radii[i] * u[0], centres[i][1] + radii[i] * u[1], centres[i][2] + radii[i] * u[2]]);
         }
     }
     hull_volume(&pts)
@@ -159,11 +143,14 @@ mod tests {
     fn candidate_filter_does_not_change_the_volume() {
         // 300 spheres filling a ball: filtered and unfiltered hulls agree
         let dirs = fibonacci_directions(300);
-        let centres: Vec<[f64; 3]> =
-            dirs.iter().enumerate().map(|(i, d)| {
+        let centres: Vec<[f64; 3]> = dirs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
                 let s = ((i % 7) as f64 + 1.0) / 7.0;
                 [d[0] * s, d[1] * s, d[2] * s]
-            }).collect();
+            })
+            .collect();
         let radii: Vec<f64> = (0..300).map(|i| 0.05 + 0.01 * (i % 3) as f64).collect();
         let filtered = sphere_union_hull_volume(&centres, &radii, 50).unwrap();
         let mut pts = vec![];

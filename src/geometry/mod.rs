@@ -2,8 +2,8 @@
 
 pub mod grid;
 pub mod hull;
-pub mod vec3;
 pub mod spheres;
+pub mod vec3;
 
 /// Indices of the points along a Morton (Z-order) curve on a grid of edge
 /// `cell` (ties in index order): points close in space end up close in the

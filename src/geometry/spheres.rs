@@ -10,13 +10,7 @@ pub fn contacts(centres: &[[f64; 3]], radii: &[f64]) -> Vec<(u32, u32, f64)> {
     }
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let cell = 2.0 * r_max;
-    let key = |p: &[f64; 3]| {
-        (
-            (p[0] / cell).floor() as i64,
-            (p[1] / cell).floor() as i64,
-            (p[2] / cell).floor() as i64,
-        )
-    };
+    let key = |p: &[f64; 3]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64);
     let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
     for (i, p) in centres.iter().enumerate() {
         grid.entry(key(p)).or_default().push(i as u32);
@@ -45,7 +39,7 @@ pub fn contacts(centres: &[[f64; 3]], radii: &[f64]) -> Vec<(u32, u32, f64)> {
             }
         }
     }
-    out.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    out.sort_by_key(|a| (a.0, a.1));
     out
 }
 

@@ -92,12 +92,7 @@ impl TableData {
 /// or infinite values are refused (a stage never writes NaN).
 pub fn write_table(path: &Path, schema: &TableSchema, columns: Vec<ColumnData>, meta: &ArtifactMeta) -> Result<()> {
     if columns.len() != schema.columns.len() {
-        return Err(Error::Internal(format!(
-            "{}: {} columns given, schema has {}",
-            schema.file,
-            columns.len(),
-            schema.columns.len()
-        )));
+        return Err(Error::Internal(format!("{}: {} columns given, schema has {}", schema.file, columns.len(), schema.columns.len())));
     }
     let rows = columns.first().map(|c| c.len()).unwrap_or(0);
     let mut fields = Vec::new();
@@ -142,8 +137,8 @@ pub fn write_table(path: &Path, schema: &TableSchema, columns: Vec<ColumnData>, 
 /// converted (files from pandas or polars); anything else names the column.
 pub fn read_table(path: &Path, schema: &TableSchema) -> Result<TableData> {
     let file = std::fs::File::open(path).map_err(|e| Error::input(path, format!("cannot open: {e}")))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| Error::input(path, format!("not a readable Parquet file: {e}")))?;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| Error::input(path, format!("not a readable Parquet file: {e}")))?;
     let mut metadata = BTreeMap::new();
     if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
         for p in kv {
@@ -153,15 +148,10 @@ pub fn read_table(path: &Path, schema: &TableSchema) -> Result<TableData> {
     let file_schema = builder.schema().clone();
     for c in schema.columns {
         match file_schema.field_with_name(c.name) {
-            Err(_) => {
-                return Err(Error::input(path, format!("column `{}` is missing (expected {:?})", c.name, c.dtype)))
-            }
+            Err(_) => return Err(Error::input(path, format!("column `{}` is missing (expected {:?})", c.name, c.dtype))),
             Ok(f) => {
                 if !compatible(f.data_type(), c.dtype) {
-                    return Err(Error::input(
-                        path,
-                        format!("column `{}` has type {}, expected {:?}", c.name, f.data_type(), c.dtype),
-                    ));
+                    return Err(Error::input(path, format!("column `{}` has type {}, expected {:?}", c.name, f.data_type(), c.dtype)));
                 }
             }
         }
@@ -210,9 +200,9 @@ fn append(dst: &mut ColumnData, arr: &ArrayRef, name: &str, path: &Path) -> Resu
         (ColumnData::F64(v), Casted::F(x)) => v.extend(x),
         (ColumnData::U32(v), Casted::I(x)) => {
             for i in x {
-                v.push(u32::try_from(i).map_err(|_| {
-                    Error::input(path, format!("column `{name}` has value {i} outside the range of u32"))
-                })?);
+                v.push(
+                    u32::try_from(i).map_err(|_| Error::input(path, format!("column `{name}` has value {i} outside the range of u32")))?,
+                );
             }
         }
         (ColumnData::I64(v), Casted::I(x)) => v.extend(x),
@@ -242,9 +232,9 @@ fn arrow_cast(arr: &ArrayRef, _dst: &ColumnData) -> Result<Casted> {
         DataType::UInt8 => ints!(UInt8Type),
         DataType::UInt16 => ints!(UInt16Type),
         DataType::UInt32 => ints!(UInt32Type),
-        DataType::UInt64 => Casted::I(
-            arr.as_primitive::<UInt64Type>().values().iter().map(|&x| i64::try_from(x).unwrap_or(i64::MAX)).collect(),
-        ),
+        DataType::UInt64 => {
+            Casted::I(arr.as_primitive::<UInt64Type>().values().iter().map(|&x| i64::try_from(x).unwrap_or(i64::MAX)).collect())
+        }
         DataType::Int8 => ints!(Int8Type),
         DataType::Int16 => ints!(Int16Type),
         DataType::Int32 => ints!(Int32Type),

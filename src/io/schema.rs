@@ -216,7 +216,12 @@ pub const WAKE: TableSchema = TableSchema {
     columns: &[
         col("time_s", DType::F64, "s", "output time"),
         col("height_m", DType::F64, "m", "height of the leading luminous grain"),
-        col("wake_length_m", DType::F64, "m", "distance behind the leading luminous grain holding products.wake_light_fraction of the light"),
+        col(
+            "wake_length_m",
+            DType::F64,
+            "m",
+            "distance behind the leading luminous grain holding products.wake_light_fraction of the light",
+        ),
         col("luminous_grains", DType::U32, "", "grains with I > 0"),
     ],
 };

@@ -14,11 +14,7 @@ static FONT: Once = Once::new();
 fn font() {
     FONT.call_once(|| {
         // DejaVu Sans (assets/DejaVuSans.LICENSE), embedded so no system font is needed
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!("../../assets/DejaVuSans.ttf"),
-        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../assets/DejaVuSans.ttf"));
     });
 }
 
@@ -30,8 +26,14 @@ pub struct Series {
     pub dots: bool,
 }
 
-pub const PALETTE: [RGBColor; 6] =
-    [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14), RGBColor(0, 0, 0)];
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(0, 0, 0),
+];
 
 fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -79,13 +81,7 @@ pub fn line_chart(
             .y_label_area_size(70)
             .build_cartesian_2d(xr, y0..y1)
             .map_err(|e| err(path, e))?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_label)
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| err(path, e))?;
+        chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw().map_err(|e| err(path, e))?;
         for s in series {
             let c = s.color;
             if s.dots {
@@ -122,10 +118,8 @@ pub fn products(run_dir: &Path, cfg: &Config, p: &Products) -> Result<()> {
     let lc = &p.lightcurve;
     // down to 8 mag fainter than the peak: the faint tails would flatten the curve
     let faint = lc.abs_mag.iter().cloned().fold(DARK_MAG, f64::min) + 8.0;
-    let pts: Vec<(f64, f64)> = (0..lc.time_s.len())
-        .filter(|&i| lc.abs_mag[i] < DARK_MAG.min(faint))
-        .map(|i| (lc.abs_mag[i], lc.height_m[i] / 1e3))
-        .collect();
+    let pts: Vec<(f64, f64)> =
+        (0..lc.time_s.len()).filter(|&i| lc.abs_mag[i] < DARK_MAG.min(faint)).map(|i| (lc.abs_mag[i], lc.height_m[i] / 1e3)).collect();
     line_chart(
         &run_dir.join("lightcurve.png"),
         size,
@@ -152,15 +146,20 @@ pub fn products(run_dir: &Path, cfg: &Config, p: &Products) -> Result<()> {
     )?;
     let mut trails = vec![];
     for (j, &h) in cfg.products.trail_heights_m.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = (0..p.trail[0].len())
-            .filter(|&i| p.trail[0][i] == h)
-            .map(|i| (p.trail[3][i], p.trail[5][i]))
-            .collect();
+        let pts: Vec<(f64, f64)> = (0..p.trail[0].len()).filter(|&i| p.trail[0][i] == h).map(|i| (p.trail[3][i], p.trail[5][i])).collect();
         if !pts.is_empty() {
             trails.push(Series { name: format!("{:.1} km", h / 1e3), points: pts, color: PALETTE[j % 6], dots: false });
         }
     }
-    line_chart(&run_dir.join("trail.png"), size, "Trail intensity", "distance behind the leading grain (m)", "relative intensity", &trails, false)?;
+    line_chart(
+        &run_dir.join("trail.png"),
+        size,
+        "Trail intensity",
+        "distance behind the leading grain (m)",
+        "relative intensity",
+        &trails,
+        false,
+    )?;
     let w = &p.wake.0;
     line_chart(
         &run_dir.join("wake.png"),
@@ -168,7 +167,12 @@ pub fn products(run_dir: &Path, cfg: &Config, p: &Products) -> Result<()> {
         &format!("Wake length ({:.0} % of the light)", cfg.products.wake_light_fraction * 100.0),
         "wake length (m)",
         "height (km)",
-        &[Series { name: String::new(), points: w[2].iter().zip(&w[1]).map(|(l, h)| (*l, h / 1e3)).collect(), color: PALETTE[2], dots: false }],
+        &[Series {
+            name: String::new(),
+            points: w[2].iter().zip(&w[1]).map(|(l, h)| (*l, h / 1e3)).collect(),
+            color: PALETTE[2],
+            dots: false,
+        }],
         false,
     )?;
     thi_image(&run_dir.join("thi_scan.png"), size, p)
@@ -204,7 +208,11 @@ fn thi_image(path: &Path, size: (u32, u32), p: &Products) -> Result<()> {
             let mut hs: Vec<f64> = h.iter().map(|x| x / 1e3).collect();
             hs.sort_by(f64::total_cmp);
             hs.dedup();
-            if hs.len() > 1 { hs[1] - hs[0] } else { 0.1 }
+            if hs.len() > 1 {
+                hs[1] - hs[0]
+            } else {
+                0.1
+            }
         };
         if vmax > 0.0 {
             chart
@@ -212,7 +220,10 @@ fn thi_image(path: &Path, size: (u32, u32), p: &Products) -> Result<()> {
                     let x = ((v[i] / vmax).log10() + 4.0) / 4.0;
                     let c = colormap(x);
                     let hk = h[i] / 1e3;
-                    Rectangle::new([(t[i] - dt / 2.0, hk - dh / 2.0), (t[i] + dt / 2.0, hk + dh / 2.0)], RGBColor(c[0], c[1], c[2]).filled())
+                    Rectangle::new(
+                        [(t[i] - dt / 2.0, hk - dh / 2.0), (t[i] + dt / 2.0, hk + dh / 2.0)],
+                        RGBColor(c[0], c[1], c[2]).filled(),
+                    )
                 }))
                 .map_err(|e| err(path, e))?;
         }

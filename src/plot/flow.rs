@@ -19,11 +19,7 @@ pub fn write_heat_cut(path: &Path, centres: &[[f64; 3]], radii: &[f64], sol: &Fl
     let coeff: Vec<f64> = (0..n).map(|i| sol.heat_W[i] / (e * PI * radii[i] * radii[i])).collect();
     let mean = |k: usize| centres.iter().map(|c| c[k]).sum::<f64>() / n as f64;
     let (cx, cy, cz) = (mean(0), mean(1), mean(2));
-    let extent = centres
-        .iter()
-        .zip(radii)
-        .map(|(p, r)| (p[0] - cx).abs().max((p[2] - cz).abs()) + r)
-        .fold(1e-12, f64::max);
+    let extent = centres.iter().zip(radii).map(|(p, r)| (p[0] - cx).abs().max((p[2] - cz).abs()) + r).fold(1e-12, f64::max);
     let bar = 40;
     let mut img = Raster::new(2 * size, size + bar, [255, 255, 255]);
     let scale = 0.45 * size as f64 / extent;

@@ -211,9 +211,8 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
 
     // trail behind the leading grain at the configured heights
     for &h_t in &p.trail_heights_m {
-        let best = (0..n)
-            .filter_map(|k| leader[k].map(|(g, i)| (k, (tracks[g].height_m[i] - h_t).abs())))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let best =
+            (0..n).filter_map(|k| leader[k].map(|(g, i)| (k, (tracks[g].height_m[i] - h_t).abs()))).min_by(|a, b| a.1.total_cmp(&b.1));
         let Some((k, miss)) = best else { continue };
         let (gl, il) = leader[k].expect("leader");
         // only if the leader really passes that height (within one output step)

@@ -159,9 +159,8 @@ pub fn radiative_heat(
     let n = vf.len();
     let se = STEFAN_BOLTZMANN * emissivity;
     let t4_env = environment_temperature_K.powi(4);
-    let mut q: Vec<f64> = (0..n)
-        .map(|i| se * area_m2[i] * (vf.escape[i] * t4_env - (1.0 - vf.buried[i]) * temperature_K[i].powi(4)))
-        .collect();
+    let mut q: Vec<f64> =
+        (0..n).map(|i| se * area_m2[i] * (vf.escape[i] * t4_env - (1.0 - vf.buried[i]) * temperature_K[i].powi(4))).collect();
     for i in 0..n {
         let emitted = se * area_m2[i] * temperature_K[i].powi(4);
         for (j, f) in vf.row(i) {

@@ -77,8 +77,8 @@ mod vapour_tests {
         let mu = 23.0 * ATOMIC_MASS_UNIT;
         let l = 3.5e6;
         let k = BOLTZMANN;
-        let eq19 = 0.5 * 101325.0 * (l * mu / (k * 2100.0)).exp() * (-l * mu / (k * t)).exp()
-            * (mu / (2.0 * std::f64::consts::PI * k * t)).sqrt();
+        let eq19 =
+            0.5 * 101325.0 * (l * mu / (k * 2100.0)).exp() * (-l * mu / (k * t)).exp() * (mu / (2.0 * std::f64::consts::PI * k * t)).sqrt();
         assert!((law.flux(t) / eq19 - 1.0).abs() < 1e-12);
         let (_, slope) = law.flux_and_slope(t);
         let fd = (law.flux(t + 1e-3) - law.flux(t - 1e-3)) / 2e-3;

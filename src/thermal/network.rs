@@ -186,9 +186,7 @@ pub fn step(
                 }
             }
             if !x.is_finite() {
-                return Err(Error::Numerical(format!(
-                    "heat balance: grain {i} reached a non-finite temperature (thermal step {dt} s)"
-                )));
+                return Err(Error::Numerical(format!("heat balance: grain {i} reached a non-finite temperature (thermal step {dt} s)")));
             }
             change = change.max((x - t[i]).abs() / x);
             next[i] = x;

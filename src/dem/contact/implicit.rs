@@ -200,7 +200,13 @@ mod tests {
         let (mi, ii) = grain(ri);
         let (mj, ij) = grain(rj);
         let k = PairConstants::new(ri, rj);
-        (k, [d, 0.0, 0.0], d, Body { inv_mass: mi, inv_inertia: ii, ..Default::default() }, Body { inv_mass: mj, inv_inertia: ij, ..Default::default() })
+        (
+            k,
+            [d, 0.0, 0.0],
+            d,
+            Body { inv_mass: mi, inv_inertia: ii, ..Default::default() },
+            Body { inv_mass: mj, inv_inertia: ij, ..Default::default() },
+        )
     }
 
     fn momenta(b: &[Body; 2], x: [V3; 2]) -> (V3, V3) {

@@ -266,16 +266,7 @@ pub fn normal_force_with(law: &ContactLaw, k: &PairConstants, overlap: f64, v_n:
 /// [`contact`] with the pair's constants precomputed.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub fn contact_with(
-    law: &ContactLaw,
-    k: &PairConstants,
-    d_vec: V3,
-    d: f64,
-    overlap: f64,
-    v_rel: V3,
-    w_i: V3,
-    w_j: V3,
-) -> ContactResult {
+pub fn contact_with(law: &ContactLaw, k: &PairConstants, d_vec: V3, d: f64, overlap: f64, v_rel: V3, w_i: V3, w_j: V3) -> ContactResult {
     let n = scale(d_vec, 1.0 / d);
     let a_i = d * k.lever_i;
     let a_j = d - a_i;
@@ -358,10 +349,7 @@ mod tests {
             let close = |x: V3, y: V3| norm(sub(x, y)) <= 1e-12 * norm(x).max(1e-300);
             assert!(close(a.force_i, b.force_i), "case {case}: {a:?} vs {b:?}");
             assert!(close(a.torque_i, b.torque_i) && close(a.torque_j, b.torque_j), "case {case}");
-            assert_eq!(
-                (a.sliding_capped, a.twisting_capped, a.rolling_capped),
-                (b.sliding_capped, b.twisting_capped, b.rolling_capped)
-            );
+            assert_eq!((a.sliding_capped, a.twisting_capped, a.rolling_capped), (b.sliding_capped, b.twisting_capped, b.rolling_capped));
         }
     }
 
@@ -374,7 +362,16 @@ mod tests {
 
     fn pair(overlap: f64) -> Pair {
         let (ri, rj) = (25e-6, 30e-6);
-        Pair { x_i: [0.0; 3], x_j: [ri + rj - overlap, 0.0, 0.0], v_i: [0.0; 3], v_j: [0.0; 3], w_i: [0.0; 3], w_j: [0.0; 3], r_i: ri, r_j: rj }
+        Pair {
+            x_i: [0.0; 3],
+            x_j: [ri + rj - overlap, 0.0, 0.0],
+            v_i: [0.0; 3],
+            v_j: [0.0; 3],
+            w_i: [0.0; 3],
+            w_j: [0.0; 3],
+            r_i: ri,
+            r_j: rj,
+        }
     }
 
     #[test]

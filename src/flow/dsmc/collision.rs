@@ -104,11 +104,7 @@ fn uniform_direction<R: Rng + ?Sized>(rng: &mut R) -> [f64; 3] {
 /// Momentum and total energy are conserved to round-off.
 pub fn collide<R: Rng + ?Sized>(sp: &Vhs, a: &mut Molecule, b: &mut Molecule, rng: &mut R) {
     let m_r = 0.5 * sp.mass_kg;
-    let cm = [
-        0.5 * (a.velocity[0] + b.velocity[0]),
-        0.5 * (a.velocity[1] + b.velocity[1]),
-        0.5 * (a.velocity[2] + b.velocity[2]),
-    ];
+    let cm = [0.5 * (a.velocity[0] + b.velocity[0]), 0.5 * (a.velocity[1] + b.velocity[1]), 0.5 * (a.velocity[2] + b.velocity[2])];
     let gv = [a.velocity[0] - b.velocity[0], a.velocity[1] - b.velocity[1], a.velocity[2] - b.velocity[2]];
     let mut e_tr = 0.5 * m_r * (gv[0] * gv[0] + gv[1] * gv[1] + gv[2] * gv[2]);
     let zt = sp.zeta_t();

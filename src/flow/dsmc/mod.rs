@@ -132,7 +132,11 @@ impl Dsmc {
             return Err(Error::value(
                 "flow.domain_size_m",
                 l,
-                &format!("must hold the aggregate ({:.3e} m along the flow, {:.3e} across) behind flow.front_distance_m", ghi[0] - glo[0], (ghi[1] - glo[1]).max(ghi[2] - glo[2])),
+                &format!(
+                    "must hold the aggregate ({:.3e} m along the flow, {:.3e} across) behind flow.front_distance_m",
+                    ghi[0] - glo[0],
+                    (ghi[1] - glo[1]).max(ghi[2] - glo[2])
+                ),
             ));
         }
         Ok((lo, hi))
@@ -196,7 +200,10 @@ impl Dsmc {
             let (g1, g2) = normal_pair(&mut rng0);
             let (g3, _) = normal_pair(&mut rng0);
             let v = [drift[0] + sigma_gas * g1, sigma_gas * g2, sigma_gas * g3];
-            particles.push(Particle { x, m: Molecule { velocity: v, rotational_energy_J: sp.mass_kg * rotational_energy(kt_gas_per_m, &mut rng0) } });
+            particles.push(Particle {
+                x,
+                m: Molecule { velocity: v, rotational_energy_J: sp.mass_kg * rotational_energy(kt_gas_per_m, &mut rng0) },
+            });
         }
 
         // collision cells: sub-cells per cell (1 until the transient has measured the density)
@@ -204,7 +211,8 @@ impl Dsmc {
         let mut sub_start: Vec<usize> = (0..=cells).collect();
         // the gas volume of each collision cell: the cell less the grains in it
         let mut gas_volume = gas_volumes(grid, lo, h, per_axis, &sub, &sub_start, self.seed);
-        let mut sgmax = vec![sigma_g_max_guess(&sp, fs.temperature_K.max(wall_temperature_K.iter().cloned().fold(0.0, f64::max))).max(1e-30); cells];
+        let mut sgmax =
+            vec![sigma_g_max_guess(&sp, fs.temperature_K.max(wall_temperature_K.iter().cloned().fold(0.0, f64::max))).max(1e-30); cells];
         let mut remainder = vec![0.0; cells];
         let mut stats = DsmcStats { weight, cells, free_stream_mean_free_path_m: lambda_inf, ..Default::default() };
 
@@ -241,8 +249,7 @@ impl Dsmc {
                         let q = [p.x[0] + hit.t * d[0] - cg[0], p.x[1] + hit.t * d[1] - cg[1], p.x[2] + hit.t * d[2] - cg[2]];
                         let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
                         let nrm = [q[0] / ql, q[1] / ql, q[2] / ql];
-                        let (tally, v_out, e_out) =
-                            diffuse_reemission(v, p.m.rotational_energy_J / sp.mass_kg, nrm, sigma_wall[g], rng);
+                        let (tally, v_out, e_out) = diffuse_reemission(v, p.m.rotational_energy_J / sp.mass_kg, nrm, sigma_wall[g], rng);
                         events.push((hit.sphere, tally));
                         p.x = [cg[0] + nrm[0] * rg, cg[1] + nrm[1] * rg, cg[2] + nrm[2] * rg];
                         p.m.velocity = v_out;
@@ -290,7 +297,10 @@ impl Dsmc {
                     let (g1, g2) = normal_pair(&mut rng);
                     v[a] = drift[a] + sigma_gas * g1;
                     v[b] = drift[b] + sigma_gas * g2;
-                    let mut p = Particle { x, m: Molecule { velocity: v, rotational_energy_J: sp.mass_kg * rotational_energy(kt_gas_per_m, &mut rng) } };
+                    let mut p = Particle {
+                        x,
+                        m: Molecule { velocity: v, rotational_energy_J: sp.mass_kg * rotational_energy(kt_gas_per_m, &mut rng) },
+                    };
                     let frac: f64 = rng.random();
                     if fly(&mut p, frac * dt, &mut rng, &mut new_events) {
                         new.push(p);
@@ -362,7 +372,8 @@ impl Dsmc {
             // collisions, cell by cell in parallel, in each collision cell of two or more
             let mut cell_parts: Vec<(&mut [Particle], &mut [f64], &mut [f64], usize)> = Vec::with_capacity(cells);
             {
-                let (mut rest, mut rest_sg, mut rest_rem): (&mut [Particle], &mut [f64], &mut [f64]) = (&mut particles, &mut sgmax, &mut remainder);
+                let (mut rest, mut rest_sg, mut rest_rem): (&mut [Particle], &mut [f64], &mut [f64]) =
+                    (&mut particles, &mut sgmax, &mut remainder);
                 for c in 0..cells {
                     let (a, b) = rest.split_at_mut(start_of[c + 1] - start_of[c]);
                     let (sa, sb) = rest_sg.split_at_mut(sub_start[c + 1] - sub_start[c]);
@@ -394,7 +405,8 @@ impl Dsmc {
                         return collide_in(first, sl, &mut sg[0], &mut rem[0]);
                     }
                     // the cell's molecules in sub-cell order (stable)
-                    let mut keyed: Vec<(usize, Particle)> = sl.iter().map(|p| (collision_cell(&p.x, lo, h, per_axis, &sub, &sub_start), *p)).collect();
+                    let mut keyed: Vec<(usize, Particle)> =
+                        sl.iter().map(|p| (collision_cell(&p.x, lo, h, per_axis, &sub, &sub_start), *p)).collect();
                     keyed.sort_by_key(|e| e.0);
                     for (q, e) in sl.iter_mut().zip(&keyed) {
                         *q = e.1;
@@ -438,7 +450,14 @@ impl Dsmc {
                     let n_local = in_cell * weight / gas_volume[k];
                     let lam = sp.mean_free_path(n_local.max(1.0), fs.temperature_K);
                     nu_max = nu_max.max(sp.collision_frequency(n_local, fs.temperature_K));
-                    sub[k] = subcells_per_axis(h, lam, in_cell, self.cells_per_mean_free_path, self.max_subcells_per_axis, self.min_molecules_per_subcell);
+                    sub[k] = subcells_per_axis(
+                        h,
+                        lam,
+                        in_cell,
+                        self.cells_per_mean_free_path,
+                        self.max_subcells_per_axis,
+                        self.min_molecules_per_subcell,
+                    );
                 }
                 let mut starts = vec![0usize; cells + 1];
                 for k in 0..cells {
@@ -471,7 +490,8 @@ impl Dsmc {
         stats.steps = step;
         stats.time_step_s = dt;
         stats.collision_cells = stats.collision_cells.max(cells);
-        stats.mean_molecules = counts.iter().skip(sampling_from as usize).sum::<usize>() as f64 / (counts.len() as f64 - sampling_from as f64).max(1.0);
+        stats.mean_molecules =
+            counts.iter().skip(sampling_from as usize).sum::<usize>() as f64 / (counts.len() as f64 - sampling_from as f64).max(1.0);
         // loads: Σ Δv m F_N / t_sample
         let t_sample = sample_steps as f64 * dt;
         let w = weight * sp.mass_kg / t_sample;
