@@ -124,6 +124,32 @@ fn the_probe_chooses_the_rigid_body_at_low_loads_and_the_dem_at_high_loads() {
     assert!(!s.history[0].rigid, "DEM at 95 km (creep {} m/s, yielding {})", s.creep_speed_m_s, s.probe_yielding_fraction);
 }
 
+/// Issue 18's mechanism at 200 km: the DEM started from the rigid state
+/// deforms the aggregate. Contacts whose load exceeds their cap yield, and the
+/// rms creep speed relative to the rigid motion grows linearly in time — so
+/// the 10 µs probe's end speed is small while the deformation builds up
+/// (docs/validation.md, "Compression at 200 km"). No bond breaks.
+#[test]
+fn at_200_km_the_creep_grows_linearly_from_the_rigid_start() {
+    let mut cfg = small_config(1.5e-7, 200e3); // the small scene's mass: ~400 grains
+    cfg.coupling.mechanics = Mechanics::Dem;
+    cfg.entry.max_dem_time_s = Some(2e-4);
+    let s = run(&cfg);
+    let t0 = s.history[0].time_s - 5e-6;
+    let at = |t: f64| s.history.iter().min_by(|a, b| (a.time_s - t0 - t).abs().total_cmp(&(b.time_s - t0 - t).abs())).unwrap();
+    let (c10, c100, c200) = (at(10e-6).creep_speed_m_s, at(100e-6).creep_speed_m_s, at(200e-6).creep_speed_m_s);
+    eprintln!(
+        "creep at 10, 100, 200 µs: {c10:e}, {c100:e}, {c200:e} m/s; yielding {} → {}",
+        at(10e-6).yielding_contacts,
+        at(200e-6).yielding_contacts
+    );
+    assert!(c10 < cfg.coupling.rigid_creep_speed_m_s, "the probe's 10 µs sees little: {c10}");
+    assert!((1.6..2.4).contains(&(c200 / c100)), "linear growth: {c100} → {c200}");
+    assert!(c200 > 5.0 * c10);
+    assert!(at(200e-6).yielding_contacts > at(10e-6).yielding_contacts);
+    assert_eq!(s.counts.bonds_broken, 0);
+}
+
 /// A loose grain behind the aggregate, with more drag per mass, drifts
 /// downstream out of the domain: it is handed over then, in the Earth-fixed
 /// frame, and the count of grains in the domain never grows again.
