@@ -73,6 +73,8 @@ fn observation_files_round_trip_and_bad_ones_are_named() {
         ("nan.csv", "height_km,abs_mag\n100,x\n101,2\n102,3\n", "line 2: abs_mag `x` is not a finite number"),
         ("short.csv", "height_km,abs_mag\n100,1\n", "needs at least 3 observed points"),
         ("cols.csv", "height_km,abs_mag\n100,1,2\n101,1\n102,1\n", "line 2: expected 2 columns"),
+        ("metres.csv", "height_km,abs_mag\n110000,6\n105000,5\n100000,6\n", "the heights look like metres"),
+        ("swapped.csv", "height_km,abs_mag\n6,110\n5,105\n-1,100\n", "observed heights must lie within 0–1000 km"),
     ] {
         let f = dir.join(name);
         std::fs::write(&f, text).unwrap();
@@ -80,4 +82,39 @@ fn observation_files_round_trip_and_bad_ones_are_named() {
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains(name) && e.to_string().contains(expect), "{e}");
     }
+}
+
+#[test]
+fn a_byte_order_mark_is_accepted() {
+    let dir = std::env::temp_dir().join(format!("dustball-fit-bom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("bom.csv");
+    std::fs::write(&p, "\u{feff}height_km,abs_mag\n110,6\n105,4.5\n100,5.5\n").unwrap();
+    assert_eq!(read_observation(&p).unwrap().height_m, vec![110e3, 105e3, 100e3]);
+}
+
+/// No observed point inside the model's light curve: the fit is refused
+/// (exit 2, the file named, the model's and the observation's heights given)
+/// and nothing is written — it used to return a meaningless "best" L.
+#[test]
+fn a_fit_without_overlap_is_refused_and_writes_nothing() {
+    let cfg = Config::default();
+    let sep = grains(&cfg);
+    let dir = std::env::temp_dir().join(format!("dustball-fit-overlap-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let meta = dustball::io::ArtifactMeta::new("test", &cfg, &["ablation"], None);
+    dustball::entry::write_separated(&dir.join("separated.parquet"), &sep, &meta).unwrap();
+    // the light curve, 40 km too low: inside the accepted heights, outside the model
+    let mut obs = synthetic_observation(&cfg, &sep, 13.7e6, 0.1, 11.0, 1, 5).unwrap();
+    for h in obs.height_m.iter_mut() {
+        *h -= 40e3;
+    }
+    let p = dir.join("low.csv");
+    write_observation(&p, &obs, "shifted").unwrap();
+    let e = dustball::fit::run(&cfg, &dir, &p, &|_| {}).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("low.csv") && msg.contains("only 0 of") && msg.contains("fit.min_overlap_points"), "{msg}");
+    assert!(!dir.join("fit.parquet").exists() && !dir.join("fit.png").exists());
 }

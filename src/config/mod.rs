@@ -6,6 +6,7 @@
 
 mod sections;
 mod validate;
+pub use validate::num;
 
 pub use sections::*;
 

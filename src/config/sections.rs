@@ -616,6 +616,8 @@ pub struct Fit {
     pub relative_tolerance: f64,
     /// Most ablation runs (–). Default 40.
     pub max_evaluations: u32,
+    /// Fewest observed points the best L's light curve must cover, or the fit is refused (–). Default 5.
+    pub min_overlap_points: u32,
 }
 
 impl Default for Fit {
@@ -627,6 +629,7 @@ impl Default for Fit {
             fit_luminous_efficiency: false,
             relative_tolerance: 1e-3,
             max_evaluations: 40,
+            min_overlap_points: 5,
         }
     }
 }

@@ -284,6 +284,9 @@ impl Config {
             within("fit.initial_heat_of_ablation_J_kg", l, f.heat_of_ablation_min_J_kg, f.heat_of_ablation_max_J_kg, false, false)?;
         }
         within("fit.relative_tolerance", f.relative_tolerance, 1e-8, 0.5, false, false)?;
+        if f.min_overlap_points < 1 {
+            return Err(Error::value("fit.min_overlap_points", f.min_overlap_points, "must be >= 1"));
+        }
         if f.max_evaluations < 3 {
             return Err(Error::value("fit.max_evaluations", f.max_evaluations, "must be >= 3"));
         }

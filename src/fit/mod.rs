@@ -21,6 +21,9 @@ use std::path::Path;
 /// Magnitude difference charged for an observed point the model does not cover.
 pub const MISSING_PENALTY_MAG: f64 = 3.0;
 
+/// Highest observed height accepted (m): above any meteor (the pipeline starts at 200 km).
+pub const MAX_OBSERVED_HEIGHT_M: f64 = 1000e3;
+
 /// An observed light curve: heights (m) and absolute magnitudes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Observation {
@@ -31,6 +34,8 @@ pub struct Observation {
 /// Reads `height_km,abs_mag` CSV (a header line, `#` comments and blank lines allowed).
 pub fn read_observation(path: &Path) -> Result<Observation> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
+    // a UTF-8 byte-order mark (spreadsheet exports) is not part of the header
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut obs = Observation { height_m: vec![], abs_mag: vec![] };
     let mut header_seen = false;
     for (n, line) in text.lines().enumerate() {
@@ -60,6 +65,23 @@ pub fn read_observation(path: &Path) -> Result<Observation> {
     }
     if obs.height_m.len() < 3 {
         return Err(Error::input(path, "needs at least 3 observed points"));
+    }
+    // meteors shine between ~60 and ~200 km; a height column in metres (or the
+    // columns swapped) shows as heights far outside any atmosphere
+    let (lo, hi) = obs.height_m.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| (a.min(h), b.max(h)));
+    if lo < 0.0 || hi > MAX_OBSERVED_HEIGHT_M {
+        // read as metres, the values would be plausible heights
+        let metres = lo >= 0.0 && hi / 1e3 <= MAX_OBSERVED_HEIGHT_M;
+        let hint = if metres { " (the heights look like metres: the column is height_km)" } else { "" };
+        return Err(Error::input(
+            path,
+            format!(
+                "height_km runs from {} to {} km; observed heights must lie within 0–{} km{hint}",
+                crate::config::num(lo / 1e3),
+                crate::config::num(hi / 1e3),
+                crate::config::num(MAX_OBSERVED_HEIGHT_M / 1e3)
+            ),
+        ));
     }
     Ok(obs)
 }
@@ -236,6 +258,31 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
     let input = run_dir.join(SEPARATED.file);
     let (sep, _) = crate::entry::read_separated(&input)?;
     let result = fit(cfg, &sep, &obs, progress)?;
+    // a "best" L that overlaps too few observed points is no fit: refuse it,
+    // with nothing written
+    let best = &result.evaluations[result.best];
+    if best.overlap_points < cfg.fit.min_overlap_points {
+        let lc = &result.best_lightcurve;
+        let lit: Vec<f64> = (0..lc.time_s.len()).filter(|&i| lc.luminosity_W[i] > 0.0).map(|i| lc.height_m[i]).collect();
+        let (mlo, mhi) = lit.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| (a.min(h), b.max(h)));
+        let (olo, ohi) = obs.height_m.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| (a.min(h), b.max(h)));
+        return Err(Error::input(
+            observed,
+            format!(
+                "only {} of {} observed points lie within the modelled light curve at the best L = {:.4e} J/kg \
+                 (fit.min_overlap_points = {}): the model shines from {:.1} to {:.1} km, the observation runs from {:.1} to {:.1} km; \
+                 check the heights' units and the columns' order",
+                best.overlap_points,
+                obs.height_m.len(),
+                best.heat_of_ablation_J_kg,
+                cfg.fit.min_overlap_points,
+                mhi / 1e3,
+                mlo / 1e3,
+                ohi / 1e3,
+                olo / 1e3
+            ),
+        ));
+    }
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(SEPARATED.file.into(), file_hash(&input)?);
     let obs_name = observed.file_name().and_then(|n| n.to_str()).unwrap_or("observed").to_string();
