@@ -101,6 +101,7 @@ fn set_overrides_one_key_and_bad_sets_are_rejected() {
         ("porosity=0.5", "the key must be section.key"),
         ("aggregate.porosty=0.5", "unknown config key `aggregate.porosty`"),
         ("aggregate.porosity", "expected section.key=value"),
+        ("trajectory.initial_speed_m_s=1e6", "config key `trajectory.initial_speed_m_s` = 1e6 is not allowed: must be at most 75000 m/s"),
         (
             "dem.roll_twist_damping=\"printed\"",
             "`dem.roll_twist_damping`: unknown variant `printed`, expected `consistent` or `as-printed`",
@@ -124,5 +125,26 @@ fn missing_config_or_scene_is_named() {
     let (code, err) = run_stage(&["--config", cfg.to_str().unwrap(), "--scene", "no-such-scene", "--run-dir", run.to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(err.contains("scenes/no-such-scene.toml"), "{err}");
+    assert!(err.contains("no scene `no-such-scene`: the scenes are: draconid96, small"), "{err}");
+    assert_empty(&run);
+}
+
+/// Settings that used to run and give empty products with exit 0 are refused.
+#[test]
+fn a_release_below_the_end_of_the_ablation_is_refused() {
+    let cfg = Path::new(env!("CARGO_MANIFEST_DIR")).join("pipeline.toml");
+    let run = tmp("breakup-below");
+    let (code, err) = run_stage(&[
+        "--config",
+        cfg.to_str().unwrap(),
+        "--run-dir",
+        run.to_str().unwrap(),
+        "--set",
+        "entry.mode=\"instant-breakup\"",
+        "--set",
+        "entry.breakup_height_m=50e3",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`entry.breakup_height_m` = 50000 is not allowed: must be above ablation.min_height_m = 60000"), "{err}");
     assert_empty(&run);
 }

@@ -167,3 +167,16 @@ fn the_stability_limit_of_the_time_step_is_found_and_beyond_it_detected() {
         assert!(collide(&law, &pair(10.0, dt)).is_err(), "dt = {dt:e} accepted");
     }
 }
+
+/// A step that jumps through the whole collision (1 ms at 0.1 m/s: the grains
+/// move 100 µm in one step) is refused before the run, naming the key and the
+/// largest step this impact allows; it used to report "restitution 1.0".
+#[test]
+fn a_step_longer_than_the_collision_is_refused() {
+    let law = ContactLaw::new(&Config::default());
+    let e = collide(&law, &pair(0.1, 1e-3)).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("dem.time_step_s") && msg.contains("must be at most") && msg.contains("at 0.1 m/s"), "{msg}");
+    assert!(sticking_speed(&law, &pair(0.1, 1e-3), 1e-3).is_err());
+}

@@ -66,11 +66,10 @@ impl Config {
         if let Some(file) = &src.file {
             merge(&mut table, read_table(file)?);
             if let Some(scene) = &src.scene {
-                let path = scene_path(file, scene);
-                merge(&mut table, read_table(&path)?);
+                merge(&mut table, read_scene(file, scene)?);
             }
         } else if let Some(scene) = &src.scene {
-            merge(&mut table, read_table(&scene_path(Path::new("pipeline.toml"), scene))?);
+            merge(&mut table, read_scene(Path::new("pipeline.toml"), scene)?);
         }
         for set in &src.sets {
             apply_set(&mut table, set)?;
@@ -154,6 +153,32 @@ pub fn scene_path(base: &Path, scene: &str) -> PathBuf {
     } else {
         base.parent().unwrap_or(Path::new(".")).join("scenes").join(format!("{scene}.toml"))
     }
+}
+
+/// The scene's table; a scene name that is not a file lists the scenes there are.
+fn read_scene(base: &Path, scene: &str) -> Result<toml::Table> {
+    let path = scene_path(base, scene);
+    if !scene.ends_with(".toml") && !path.exists() {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .filter_map(|e| e.file_name().to_str().and_then(|n| n.strip_suffix(".toml")).map(str::to_string))
+                    .collect()
+            })
+            .unwrap_or_default();
+        names.sort();
+        let known = if names.is_empty() {
+            format!("there are no scenes in {}", dir.display())
+        } else {
+            format!("the scenes are: {}", names.join(", "))
+        };
+        return Err(Error::ConfigParse {
+            source_name: path.display().to_string(),
+            message: format!("no scene `{scene}`: {known} (or give a path ending in .toml)"),
+        });
+    }
+    read_table(&path)
 }
 
 fn read_table(path: &Path) -> Result<toml::Table> {

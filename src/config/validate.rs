@@ -4,14 +4,42 @@
 use super::{Config, MassDistribution};
 use crate::error::{Error, Result};
 
-/// A number as a person writes it: 5.5e-10, 0.9, 54000000000 → 5.4e10.
+/// A number as a person writes it: 5.5e-10, 0.9, 54000000000 → 5.4e10, and
+/// rounded to 12 significant digits so that binary noise does not show
+/// (0.1 + 0.2 → 0.3, 1e-5 computed as 9.999999999999999e-6 → 1e-5).
 pub fn num(v: f64) -> String {
-    if !v.is_finite() || v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let v: f64 = format!("{v:.11e}").parse().unwrap_or(v);
+    if (1e-3..1e6).contains(&v.abs()) {
         format!("{v}")
     } else {
         format!("{v:e}")
     }
 }
+
+#[cfg(test)]
+mod num_tests {
+    use super::num;
+
+    #[test]
+    fn numbers_print_without_binary_noise() {
+        assert_eq!(num(0.1 + 0.2), "0.3");
+        assert_eq!(num(1e-5 * (1.0 - 1e-16)), "1e-5");
+        assert_eq!(num(2.5e-5 + 2.5e-5), "5e-5");
+        assert_eq!(num(54e9), "5.4e10");
+        assert_eq!(num(0.9), "0.9");
+        assert_eq!(num(120000.0), "120000");
+        assert_eq!(num(-3.25e-7), "-3.25e-7");
+        assert_eq!(num(f64::NAN), "NaN");
+        assert_eq!(num(0.0), "0");
+    }
+}
+
+/// Fastest accepted trajectory speed (m/s): 72.8 km/s is the most a meteoroid
+/// bound to the Sun can meet the Earth with; a little margin above it.
+pub const MAX_METEOROID_SPEED_M_S: f64 = 75e3;
 
 fn positive(key: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
@@ -124,6 +152,14 @@ impl Config {
         let t = &self.trajectory;
         positive("trajectory.initial_height_m", t.initial_height_m)?;
         positive("trajectory.initial_speed_m_s", t.initial_speed_m_s)?;
+        // nothing bound to the Sun meets the Earth faster than 72.8 km/s
+        if t.initial_speed_m_s > MAX_METEOROID_SPEED_M_S {
+            return Err(Error::value(
+                "trajectory.initial_speed_m_s",
+                num(t.initial_speed_m_s),
+                &format!("must be at most {} m/s (72.8 km/s bounds a meteoroid bound to the Sun)", num(MAX_METEOROID_SPEED_M_S)),
+            ));
+        }
         within("trajectory.cos_zenith", t.cos_zenith, 0.0, 1.0, true, false)?;
         positive("trajectory.earth_radius_m", t.earth_radius_m)?;
         non_negative("trajectory.surface_gravity_m_s2", t.surface_gravity_m_s2)?;
@@ -236,6 +272,13 @@ impl Config {
         }
 
         let ab = &self.ablation;
+        if e.mode == super::EntryMode::InstantBreakup && e.breakup_height_m <= ab.min_height_m {
+            return Err(Error::value(
+                "entry.breakup_height_m",
+                num(e.breakup_height_m),
+                &format!("must be above ablation.min_height_m = {} (the grains would end where they are released)", num(ab.min_height_m)),
+            ));
+        }
         if let Some(l) = ab.heat_of_ablation_J_kg {
             positive("ablation.heat_of_ablation_J_kg", l)?;
         }

@@ -59,7 +59,8 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     let total = m[0] + m[1];
     let b = c.impact_parameter_m;
     if b.is_nan() || b.abs() >= ri + rj {
-        return Err(Error::Usage(format!("--impact-parameter-m {b} must be smaller than the sum of the radii {}", ri + rj)));
+        use crate::config::num;
+        return Err(Error::Usage(format!("--impact-parameter-m {} must be smaller than the sum of the radii {} m", num(b), num(ri + rj))));
     }
     let sep = ((ri + rj) * (ri + rj) - b * b).sqrt();
     // j moves along −x towards i; first contact now
@@ -72,6 +73,28 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
         ((v[0][0] - v[1][0]) * d[0] + (v[0][1] - v[1][1]) * d[1] + (v[0][2] - v[1][2]) * d[2]) / n
     };
     let vn_in = normal_speed(&x, &v);
+    // a step too long for this impact is refused before it can jump through
+    // the contact unseen (1 ms at 0.1 m/s moves the grains by 100 µm in one step)
+    {
+        let m_red = m[0] * m[1] / total;
+        let k_h = PairConstants::new(ri, rj).k_hertz(law);
+        let t_max = (5.0 * m_red * vn_in * vn_in / (4.0 * k_h)).powf(0.4) / vn_in;
+        // (between one and MIN_COLLISION_STEPS steps the run itself stops
+        // with a numerical error at first contact, naming the grains)
+        let limit = t_max / super::system::MIN_COLLISION_STEPS;
+        if vn_in > 0.0 && c.time_step_s > t_max {
+            return Err(Error::value(
+                "dem.time_step_s",
+                crate::config::num(c.time_step_s),
+                &format!(
+                    "must be at most {limit:.3e} s for a collision at {} m/s: it reaches its deepest overlap in {t_max:.3e} s, \
+                     which needs at least {} steps",
+                    crate::config::num(vn_in),
+                    super::system::MIN_COLLISION_STEPS
+                ),
+            ));
+        }
+    }
     let e0 = kinetic(m, inertia, &v, &w);
     let dt = c.time_step_s;
     let mut a = [[0.0; 3]; 2];
