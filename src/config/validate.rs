@@ -19,24 +19,6 @@ pub fn num(v: f64) -> String {
     }
 }
 
-#[cfg(test)]
-mod num_tests {
-    use super::num;
-
-    #[test]
-    fn numbers_print_without_binary_noise() {
-        assert_eq!(num(0.1 + 0.2), "0.3");
-        assert_eq!(num(1e-5 * (1.0 - 1e-16)), "1e-5");
-        assert_eq!(num(2.5e-5 + 2.5e-5), "5e-5");
-        assert_eq!(num(54e9), "5.4e10");
-        assert_eq!(num(0.9), "0.9");
-        assert_eq!(num(120000.0), "120000");
-        assert_eq!(num(-3.25e-7), "-3.25e-7");
-        assert_eq!(num(f64::NAN), "NaN");
-        assert_eq!(num(0.0), "0");
-    }
-}
-
 /// Fastest accepted trajectory speed (m/s): 72.8 km/s is the most a meteoroid
 /// bound to the Sun can meet the Earth with; a little margin above it.
 pub const MAX_METEOROID_SPEED_M_S: f64 = 75e3;
@@ -334,5 +316,23 @@ impl Config {
             return Err(Error::value("fit.max_evaluations", f.max_evaluations, "must be >= 3"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod num_tests {
+    use super::num;
+
+    #[test]
+    fn numbers_print_without_binary_noise() {
+        assert_eq!(num(0.1 + 0.2), "0.3");
+        assert_eq!(num(1e-5 * (1.0 - 1e-16)), "1e-5");
+        assert_eq!(num(2.5e-5 + 2.5e-5), "5e-5");
+        assert_eq!(num(54e9), "5.4e10");
+        assert_eq!(num(0.9), "0.9");
+        assert_eq!(num(120000.0), "120000");
+        assert_eq!(num(-3.25e-7), "-3.25e-7");
+        assert_eq!(num(f64::NAN), "NaN");
+        assert_eq!(num(0.0), "0");
     }
 }
