@@ -19,8 +19,9 @@ aggregate is built once and copied), then measures from the artifacts:
 Writes runs/compression/compression.json and compression.md (a table).
 Usage: python3 scripts/compression.py [--time-s 0.03] [--jobs 2]
        [--readings consistent,as-printed] [--xi-m 3.2e-9,3.2e-8,9.6e-8]
-Cost: about 17 s of wall time per ms of flight per case on one core of
-machine A (docs/benchmarks.md); cases run --jobs at a time, one thread each.
+Cost: about 22 s of wall time per ms of flight per case on one core of
+machine A (30 ms runs, 2026-12-17, the machine shared); cases run --jobs at
+a time, one thread each. The runs checkpoint (entry.checkpoint_interval_s).
 """
 import argparse
 import concurrent.futures as cf
