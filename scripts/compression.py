@@ -21,7 +21,8 @@ Usage: python3 scripts/compression.py [--time-s 0.03] [--jobs 2]
        [--readings consistent,as-printed] [--xi-m 3.2e-9,3.2e-8,9.6e-8]
 Cost: about 22 s of wall time per ms of flight per case on one core of
 machine A (30 ms runs, 2026-12-17, the machine shared); cases run --jobs at
-a time, one thread each. The runs checkpoint (entry.checkpoint_interval_s).
+a time, one thread each (dustball-entry checkpoints each case; this script
+always starts afresh).
 """
 import argparse
 import concurrent.futures as cf
