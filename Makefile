@@ -16,6 +16,9 @@ STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustbal
 HEIGHT_M ?= 120e3
 FLOW_ARGS ?=
 
+# a target whose recipe fails leaves no artifact behind for make to trust
+.DELETE_ON_ERROR:
+
 .PHONY: all aggregate entry entry-resume ablate fit flow test test-fast bench build clean FORCE
 
 all: ablate
@@ -60,15 +63,26 @@ $(RUN)/fit.parquet: $(RUN)/.fit.cfg $(RUN)/separated.parquet $(OBSERVED) $(BIN)/
 flow: $(RUN)/aggregate.parquet $(BIN)/dustball-flow
 	$(BIN)/dustball-flow $(CFG) $(SETS) --run-dir $(RUN) --height-m $(HEIGHT_M) $(FLOW_ARGS)
 
+# The Python side of the tests (pyarrow/pandas/polars load the artifacts, scipy
+# and pymsis are independent references) runs in its own environment in the
+# tree, made on first use from tests/python/requirements.txt: nothing is
+# installed into the system's Python.
+VENV := .venv
+PYTHON := $(VENV)/bin/python
+$(VENV)/.installed: tests/python/requirements.txt
+	python3 -m venv $(VENV)
+	$(PYTHON) -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt
+	@touch $@
+
 # every test, the slow validations (#[ignore = "slow: ..."]) included; CI runs
 # this. `make test-fast` leaves the slow ones out.
-test: build
+test: build $(VENV)/.installed
 	cargo test --release -- --include-ignored
-	python3 -m pytest -q tests/python
+	$(PYTHON) -m pytest -q tests/python
 
-test-fast: build
+test-fast: build $(VENV)/.installed
 	cargo test --release
-	python3 -m pytest -q tests/python
+	$(PYTHON) -m pytest -q tests/python
 
 bench: build
 	$(BIN)/dustball-bench $(CFG) aggregate

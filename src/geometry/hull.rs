@@ -1,4 +1,4 @@
-//! Convex hulls (qhull) and the convex hull of a union of spheres, which defines
+//! Convex hulls (parry3d's quickhull) and the convex hull of a union of spheres, which defines
 //! the porosity of an aggregate (Sect. 2.3).
 
 use std::f64::consts::PI;
@@ -15,12 +15,17 @@ pub struct Hull {
     pub planes: Vec<([f64; 3], f64)>,
 }
 
-/// Convex hull with volume and facet planes.
+/// Convex hull with volume and facet planes (parry3d's quickhull, pure Rust;
+/// it agrees with qhull's volumes to 4e-15 on the aggregates, docs/benchmarks.md).
 pub fn hull_with_facets(points: &[[f64; 3]]) -> Option<Hull> {
+    use parry3d_f64::math::Vector;
     if points.len() < 4 {
         return None;
     }
-    let qh = qhull::Qh::builder().compute(true).triangulate(true).build_from_iter(points.iter().map(|p| p.to_vec())).ok()?;
+    let pts: Vec<Vector> = points.iter().map(|p| Vector::new(p[0], p[1], p[2])).collect();
+    // parry panics on some degenerate sets instead of returning an error
+    let hull = std::panic::catch_unwind(|| parry3d_f64::transformation::try_convex_hull(&pts)).ok()?.ok()?;
+    let (verts, triangles) = hull;
     let n = points.len() as f64;
     let mut c = [0.0; 3];
     for p in points {
@@ -29,21 +34,29 @@ pub fn hull_with_facets(points: &[[f64; 3]]) -> Option<Hull> {
         }
     }
     let mut volume = 0.0;
-    let mut planes = Vec::new();
-    for f in qh.facets() {
-        let verts = f.vertices()?;
-        let vs: Vec<&[f64]> = verts.iter().filter_map(|v| v.point()).collect();
-        if vs.len() != 3 {
-            continue;
-        }
-        let a = [vs[0][0] - c[0], vs[0][1] - c[1], vs[0][2] - c[2]];
-        let b = [vs[1][0] - c[0], vs[1][1] - c[1], vs[1][2] - c[2]];
-        let d = [vs[2][0] - c[0], vs[2][1] - c[1], vs[2][2] - c[2]];
+    let mut planes = Vec::with_capacity(triangles.len());
+    for t in &triangles {
+        let [p0, p1, p2] = t.map(|i| verts[i as usize]);
+        let a = [p0.x - c[0], p0.y - c[1], p0.z - c[2]];
+        let b = [p1.x - c[0], p1.y - c[1], p1.z - c[2]];
+        let d = [p2.x - c[0], p2.y - c[1], p2.z - c[2]];
         let det = a[0] * (b[1] * d[2] - b[2] * d[1]) - a[1] * (b[0] * d[2] - b[2] * d[0]) + a[2] * (b[0] * d[1] - b[1] * d[0]);
         volume += det.abs() / 6.0;
-        if let Some(nrm) = f.normal() {
-            planes.push(([nrm[0], nrm[1], nrm[2]], f.offset()));
+        // facet plane: outward unit normal (pointing away from the centroid)
+        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let e2 = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
+        let mut nrm = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
+        if len == 0.0 {
+            continue;
         }
+        let side = nrm[0] * a[0] + nrm[1] * a[1] + nrm[2] * a[2];
+        let s = if side < 0.0 { -1.0 / len } else { 1.0 / len };
+        for k in 0..3 {
+            nrm[k] *= s;
+        }
+        let offset = -(nrm[0] * p0.x + nrm[1] * p0.y + nrm[2] * p0.z);
+        planes.push((nrm, offset));
     }
     (volume > 0.0).then_some(Hull { volume, planes })
 }
@@ -122,6 +135,37 @@ mod tests {
         pts.push([0.5, 0.5, 0.5]);
         pts.push([0.5, 0.5, 1.0]); // on a face
         assert!((hull_volume(&pts).unwrap() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn facet_planes_are_outward_and_touch_the_hull() {
+        // 500 points in a ball: every point is inside or on every plane, every
+        // plane passes through at least three points, and the planes' normals are unit
+        let pts: Vec<[f64; 3]> = fibonacci_directions(500)
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let s = 1.0 - 0.3 * ((i * 7919) % 11) as f64 / 11.0;
+                [d[0] * s + 2.0, d[1] * s - 1.0, d[2] * s]
+            })
+            .collect();
+        let h = hull_with_facets(&pts).unwrap();
+        assert!(h.planes.len() >= 4);
+        for (n, o) in &h.planes {
+            assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-12);
+            let dist: Vec<f64> = pts.iter().map(|p| n[0] * p[0] + n[1] * p[1] + n[2] * p[2] + o).collect();
+            assert!(dist.iter().all(|&d| d < 1e-12), "a point outside a facet plane");
+            assert!(dist.iter().filter(|d| d.abs() < 1e-12).count() >= 3);
+        }
+        // the hull is inscribed in the unit ball at (2, -1, 0) and holds the ball of radius 0.7
+        assert!(h.volume < 4.0 / 3.0 * PI && h.volume > 4.0 / 3.0 * PI * 0.7f64.powi(3), "{}", h.volume);
+    }
+
+    #[test]
+    fn degenerate_sets_have_no_hull() {
+        assert!(hull_volume(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).is_none());
+        // four coplanar points
+        assert!(hull_volume(&[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]).is_none());
     }
 
     #[test]
