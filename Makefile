@@ -18,6 +18,9 @@ FLOW_ARGS ?=
 
 # a target whose recipe fails leaves no artifact behind for make to trust
 .DELETE_ON_ERROR:
+# one writer per run directory (the stages lock it, a second one exits 2):
+# the stages of a scene run one after the other
+.NOTPARALLEL:
 
 .PHONY: all aggregate entry entry-resume ablate fit flow test test-fast bench build clean FORCE
 

@@ -1,7 +1,7 @@
 //! One error type for the whole pipeline, with the exit code a stage returns.
 //!
 //! Bad input (config keys, values, input artifacts) is exit code 2, detected
-//! numerical instability is exit code 3, anything else (I/O failures of the
+//! numerical instability is exit code 3, Ctrl-C exit code 130, anything else (I/O failures of the
 //! machine, internal errors) is exit code 1.
 
 use std::fmt;
@@ -23,6 +23,10 @@ pub enum Error {
     Io { path: PathBuf, message: String },
     /// A model failed in a way that is not the user's input.
     Internal(String),
+    /// The run directory is in use by another writer.
+    Busy(String),
+    /// Stopped by Ctrl-C (SIGINT) after writing a checkpoint.
+    Interrupted(String),
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
@@ -30,7 +34,8 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::ConfigValue { .. } | Error::ConfigParse { .. } | Error::Input { .. } | Error::Usage(_) => 2,
+            Error::ConfigValue { .. } | Error::ConfigParse { .. } | Error::Input { .. } | Error::Usage(_) | Error::Busy(_) => 2,
+            Error::Interrupted(_) => 130,
             Error::Numerical(_) => 3,
             Error::Io { .. } | Error::Internal(_) => 1,
         }
@@ -61,6 +66,8 @@ impl fmt::Display for Error {
             Error::Numerical(m) => write!(f, "numerical instability: {m}"),
             Error::Io { path, message } => write!(f, "cannot write {}: {message}", path.display()),
             Error::Internal(m) => write!(f, "internal error: {m}"),
+            Error::Busy(m) => write!(f, "{m}"),
+            Error::Interrupted(m) => write!(f, "interrupted: {m}"),
         }
     }
 }

@@ -29,6 +29,14 @@ fn main() {
         println!("{}", serde_json::json!({ "plots_from_history_rows": rows }));
         return;
     }
+    // Ctrl-C: checkpoint at the next step boundary and stop; a second Ctrl-C stops at once
+    let _ = ctrlc::set_handler(|| {
+        use std::sync::atomic::Ordering;
+        if dustball::entry::INTERRUPTED.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ndustball-entry: Ctrl-C: writing a checkpoint at the next step (Ctrl-C again to stop at once)");
+    });
     let opts = dustball::entry::RunOptions { resume: args.resume, progress: !args.quiet && std::io::stderr().is_terminal() };
     let summary = exit_on_error(dustball::entry::run_with(&cfg, &args.common.run_dir, opts));
     println!("{}", serde_json::to_string_pretty(&summary).expect("json"));

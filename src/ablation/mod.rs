@@ -19,6 +19,20 @@ use rayon::prelude::*;
 use std::path::Path;
 
 pub const STAGE: &str = "dustball-ablate";
+/// The files stage 3 owns in a run directory (replaced as one set).
+pub const OUTPUTS: &[&str] = &[
+    "tracks.parquet",
+    "lightcurve.parquet",
+    "lightcurve.png",
+    "deceleration.parquet",
+    "deceleration.png",
+    "thi_scan.parquet",
+    "thi_scan.png",
+    "trail.parquet",
+    "trail.png",
+    "wake.parquet",
+    "wake.png",
+];
 /// Sections stage 3 reads (flow: Γ and Λ; radiation: T_env).
 pub const SECTIONS: &[&str] = &["material", "atmosphere", "trajectory", "flow", "radiation", "ablation", "products"];
 
@@ -71,6 +85,7 @@ pub struct Summary {
 
 /// Reads `separated.parquet`, integrates, writes `tracks.parquet` and the products.
 pub fn run(cfg: &Config, run_dir: &Path, progress: &(dyn Fn() + Sync), on_total: &dyn Fn(usize)) -> Result<Summary> {
+    let lock = crate::io::RunDirLock::acquire(run_dir, STAGE)?;
     let input = run_dir.join(SEPARATED.file);
     let (sep, _) = read_separated(&input)?;
     if sep.is_empty() {
@@ -84,11 +99,13 @@ pub fn run(cfg: &Config, run_dir: &Path, progress: &(dyn Fn() + Sync), on_total:
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(SEPARATED.file.into(), file_hash(&input)?);
     let t1 = std::time::Instant::now();
+    let set = lock.begin_outputs(STAGE, OUTPUTS)?;
     write_tracks(&run_dir.join(TRACKS.file), cfg, &tracks, &meta)?;
     let write_tracks_s = t1.elapsed().as_secs_f64();
     let t2 = std::time::Instant::now();
     let products = crate::products::compute(cfg, &tracks);
     crate::products::write(run_dir, cfg, &products, &meta)?;
+    set.complete()?;
     let products_s = t2.elapsed().as_secs_f64();
     let peak = products.lightcurve.peak();
     Ok(Summary {

@@ -59,6 +59,33 @@ pub fn sample_mass<R: rand::Rng>(a: &Aggregate, rng: &mut R) -> f64 {
     }
 }
 
+/// Mean grain mass of the configured distribution (kg): ∫ m f(m) dm for the
+/// power law of Eq. 7, the mean of the Gaussian (its truncation to [m_l, m_u]
+/// shifts it by less than the interval), or the constant mass.
+pub fn mean_grain_mass(a: &Aggregate) -> f64 {
+    use crate::config::MassDistribution;
+    match a.mass_distribution {
+        MassDistribution::PowerLaw => {
+            power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index - 1.0)
+                / power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index)
+        }
+        MassDistribution::Gaussian => a.gaussian_mean_kg.clamp(a.grain_mass_min_kg, a.grain_mass_max_kg),
+        MassDistribution::Constant => a.constant_grain_mass_kg,
+    }
+}
+
+/// Estimated grain count of an aggregate of `a.mass_kg`.
+pub fn estimated_grains(a: &Aggregate) -> f64 {
+    a.mass_kg / mean_grain_mass(a)
+}
+
+/// Peak memory of stage 1 per grain (bytes), measured: 62 MB for the 35,728
+/// grains of draconid96 (docs/benchmarks.md), rounded up.
+pub const BUILD_BYTES_PER_GRAIN: f64 = 1800.0;
+/// Wall time of stage 1 per grain and build (s), measured on 2 cores
+/// (20–44 µs, docs/benchmarks.md), for the ETA.
+pub const BUILD_SECONDS_PER_GRAIN: f64 = 40e-6;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -95,6 +95,9 @@ pub struct Aggregate {
     pub max_builds: u32,
     /// Width and height of the PNG picture of the aggregate (px). Default 800.
     pub picture_size_px: u32,
+    /// Largest grain count stage 1 builds (m_Met / mean grain mass, estimated
+    /// before anything is allocated). Default 2,000,000 (about 3.6 GB).
+    pub max_grains: u64,
 }
 
 impl Default for Aggregate {
@@ -113,6 +116,7 @@ impl Default for Aggregate {
             porosity_tolerance: 0.002,
             max_builds: 8,
             picture_size_px: 800,
+            max_grains: 2_000_000,
         }
     }
 }

@@ -69,7 +69,16 @@ impl Config {
 
         let a = &self.aggregate;
         positive("aggregate.mass_kg", a.mass_kg)?;
-        within("aggregate.porosity", a.porosity, 0.0, 1.0, false, true)?;
+        if !(a.porosity.is_finite() && a.porosity >= crate::aggregate::build::MIN_POROSITY && a.porosity < 1.0) {
+            return Err(Error::value(
+                "aggregate.porosity",
+                num(a.porosity),
+                &format!(
+                    "must lie in [{}, 1): the builder's sequential packing of touching grains (Sect. 2.3) reaches no denser aggregate",
+                    crate::aggregate::build::MIN_POROSITY
+                ),
+            ));
+        }
         positive("aggregate.grain_mass_min_kg", a.grain_mass_min_kg)?;
         positive("aggregate.grain_mass_max_kg", a.grain_mass_max_kg)?;
         if a.grain_mass_min_kg >= a.grain_mass_max_kg {
@@ -112,6 +121,22 @@ impl Config {
         within("aggregate.porosity_tolerance", a.porosity_tolerance, 0.0, 0.1, true, false)?;
         if a.max_builds == 0 {
             return Err(Error::value("aggregate.max_builds", a.max_builds, "must be >= 1"));
+        }
+        let grains = crate::aggregate::mass::estimated_grains(a);
+        if grains > a.max_grains as f64 {
+            return Err(Error::value(
+                "aggregate.mass_kg",
+                num(a.mass_kg),
+                &format!(
+                    "gives about {:.2e} grains (mean grain mass {} kg), about {:.1} GB for stage 1 alone; \
+                     aggregate.max_grains = {} allows at most {} kg: raise aggregate.max_grains to build it",
+                    grains,
+                    num(crate::aggregate::mass::mean_grain_mass(a)),
+                    grains * crate::aggregate::mass::BUILD_BYTES_PER_GRAIN / 1e9,
+                    a.max_grains,
+                    num(a.max_grains as f64 * crate::aggregate::mass::mean_grain_mass(a))
+                ),
+            ));
         }
         if !(16..=8192).contains(&a.picture_size_px) {
             return Err(Error::value("aggregate.picture_size_px", a.picture_size_px, "must lie in [16, 8192]"));

@@ -124,6 +124,10 @@ impl Ending {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct State {
     pub config_hash: String,
+    /// The resolved TOML of the stage's sections, to name a changed key on resume.
+    pub config_toml: String,
+    /// SHA-256 of every input file (`aggregate.parquet`), checked on resume.
+    pub input_hashes: std::collections::BTreeMap<String, String>,
     pub time_s: f64,
     pub dem_time_s: f64,
     pub id: Vec<u32>,
@@ -384,6 +388,8 @@ impl State {
         let m0: f64 = mass.iter().sum();
         State {
             config_hash: cfg.section_hash(super::SECTIONS),
+            config_toml: cfg.section_text(super::SECTIONS),
+            input_hashes: Default::default(),
             time_s: 0.0,
             dem_time_s: 0.0,
             id: id.to_vec(),
@@ -1016,13 +1022,39 @@ fn probe(setup: &Setup, state: &mut State, frame: &FollowingFrame) -> Result<boo
 }
 
 /// Checks a loaded checkpoint against the config.
-pub fn check_resumable(state: &State, cfg: &Config, path: &std::path::Path) -> Result<()> {
+pub fn check_resumable(
+    state: &State,
+    cfg: &Config,
+    inputs: &std::collections::BTreeMap<String, String>,
+    path: &std::path::Path,
+) -> Result<()> {
     let h = cfg.section_hash(super::SECTIONS);
     if state.config_hash != h {
+        let changed = crate::config::changed_keys(&state.config_toml, &cfg.section_text(super::SECTIONS));
+        let list = if changed.is_empty() { "(the sections' text)".to_string() } else { changed.join("; ") };
         return Err(Error::input(
             path,
-            "the checkpoint was written with other [entry]-stage config sections; run without --resume to start afresh",
+            format!("the checkpoint was written with another config: {list}; run without --resume to start afresh, or resume with the old values"),
         ));
+    }
+    for (file, hash) in inputs {
+        match state.input_hashes.get(file) {
+            Some(old) if old == hash => {}
+            Some(_) => {
+                return Err(Error::input(
+                    path,
+                    format!(
+                        "the checkpoint was made from another {file} (its SHA-256 changed since); run without --resume to start afresh"
+                    ),
+                ))
+            }
+            None => {
+                return Err(Error::input(
+                    path,
+                    format!("the checkpoint does not record which {file} it was made from; run without --resume"),
+                ))
+            }
+        }
     }
     Ok(())
 }

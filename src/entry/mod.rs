@@ -15,6 +15,21 @@ use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
 use std::path::Path;
 
 pub const STAGE: &str = "dustball-entry";
+/// The files stage 2 owns in a run directory (replaced as one set by a fresh
+/// run, in either mode; a resumed run keeps them). `snapshots/` is a folder.
+pub const OUTPUTS: &[&str] = &[
+    "separated.parquet",
+    "entry_history.parquet",
+    "snapshots/",
+    coupled::CHECKPOINT_FILE,
+    "entry_checkpoint.view_factors.bin",
+    "rotation_vs_height.png",
+    "porosity_vs_height.png",
+    "bonds_vs_height.png",
+    "temperature_vs_height.png",
+    "temperature_cut.png",
+    "grain_density.png",
+];
 /// Sections the entry stage reads (the coupled mode reads them all; the
 /// instant break-up a subset, but one list keeps the Makefile's stamps simple).
 pub const SECTIONS: &[&str] = &["material", "atmosphere", "trajectory", "flow", "radiation", "dem", "thermal", "coupling", "entry"];
@@ -52,6 +67,10 @@ pub struct Summary {
 }
 
 /// Options of a run of the stage.
+/// Set by the stage's Ctrl-C handler: the coupled stage writes a checkpoint
+/// at the next step boundary and stops (exit 130); `--resume` continues.
+pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RunOptions {
     /// Continue from the run directory's checkpoint.
@@ -65,34 +84,48 @@ pub fn run(cfg: &Config, run_dir: &Path) -> Result<Summary> {
 }
 
 pub fn run_with(cfg: &Config, run_dir: &Path, opts: RunOptions) -> Result<Summary> {
+    let lock = crate::io::RunDirLock::acquire(run_dir, STAGE)?;
     let input = run_dir.join(AGGREGATE.file);
     let grains = read_aggregate(&input)?;
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(AGGREGATE.file.into(), file_hash(&input)?);
     let path = run_dir.join(SEPARATED.file);
-    match cfg.entry.mode {
+    if opts.resume {
+        if cfg.entry.mode == EntryMode::InstantBreakup {
+            return Err(crate::Error::Usage("--resume continues a coupled run; entry.mode is \"instant-breakup\"".into()));
+        }
+        // the checkpoint must exist and match before anything is touched
+        let ckpt = output::checkpoint_path(run_dir);
+        let s = output::read_checkpoint(&ckpt)?;
+        coupled::check_resumable(&s, cfg, &meta.inputs, &ckpt)?;
+    }
+    // a fresh run clears what it owns; a resumed one keeps its files
+    let set = lock.begin_outputs(STAGE, if opts.resume { &[] } else { OUTPUTS })?;
+    let summary = match cfg.entry.mode {
         EntryMode::InstantBreakup => {
             let sep = instant_breakup::release(cfg, &grains);
             write_separated(&path, &sep, &meta)?;
-            Ok(Summary {
+            Summary {
                 mode: "instant-breakup".into(),
                 grains: sep.len(),
                 release_time_s: sep.release_time_s.first().copied().unwrap_or(0.0),
                 file: path.display().to_string(),
                 coupled: None,
-            })
+            }
         }
         EntryMode::Coupled => {
             let c = output::run_coupled(cfg, run_dir, &grains, &meta, opts)?;
-            Ok(Summary {
+            Summary {
                 mode: "coupled".into(),
                 grains: c.grains_handed_over,
                 release_time_s: c.last_release_time_s,
                 file: path.display().to_string(),
                 coupled: Some(c),
-            })
+            }
         }
-    }
+    };
+    set.complete()?;
+    Ok(summary)
 }
 
 pub fn write_separated(path: &Path, s: &Separated, meta: &ArtifactMeta) -> Result<()> {
@@ -133,6 +166,21 @@ pub fn read_separated(path: &Path) -> Result<(Separated, crate::io::TableData)> 
         radius_m: t.f64("radius_m").to_vec(),
         temperature_K: t.f64("temperature_K").to_vec(),
     };
+    let mut seen = std::collections::HashMap::with_capacity(t.rows);
+    for (i, &id) in s.grain_id.iter().enumerate() {
+        if let Some(first) = seen.insert(id, i) {
+            return Err(crate::Error::input(
+                path,
+                format!("column `grain_id`: grain {id} is in rows {first} and {i}; allowed: every grain once (it would merge two tracks)"),
+            ));
+        }
+    }
+    for (col, v) in [("x_m", &s.position_m), ("vx_m_s", &s.velocity_m_s)] {
+        if let Some((i, k)) = v.iter().enumerate().find_map(|(i, p)| p.iter().position(|x| !x.is_finite()).map(|k| (i, k))) {
+            let name = if col == "x_m" { ["x_m", "y_m", "z_m"][k] } else { ["vx_m_s", "vy_m_s", "vz_m_s"][k] };
+            return Err(crate::Error::input(path, format!("row {i}: column `{name}` is {}; allowed: a finite number", v[i][k])));
+        }
+    }
     for (i, (&m, &r)) in s.mass_kg.iter().zip(&s.radius_m).enumerate() {
         let bad = |what: &str, v: f64| {
             crate::Error::input(path, format!("row {i} (grain {}): {what} = {v} must be finite and > 0", s.grain_id[i]))

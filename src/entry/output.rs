@@ -93,11 +93,12 @@ pub fn read_checkpoint(path: &Path) -> Result<State> {
 pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMeta, opts: super::RunOptions) -> Result<CoupledSummary> {
     let ckpt = checkpoint_path(run_dir);
     let mut state = if opts.resume {
-        let s = read_checkpoint(&ckpt)?;
-        coupled::check_resumable(&s, cfg, &ckpt)?;
-        s
+        // checked by the caller before anything was touched
+        read_checkpoint(&ckpt)?
     } else {
-        State::start(cfg, agg)
+        let mut s = State::start(cfg, agg);
+        s.input_hashes = meta.inputs.clone();
+        s
     };
     let r_mean = agg.radius.iter().sum::<f64>() / agg.radius.len().max(1) as f64;
     let setup = Setup::new(cfg, r_mean)?;
@@ -114,12 +115,20 @@ pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMe
         let hist = run_dir.join(ENTRY_HISTORY.file);
         let mut vf_written = if opts.resume { state.vf_version } else { u64::MAX };
         let mut on_boundary = |s: &State| -> Result<()> {
-            if s.ending.is_none() && last_ckpt.elapsed().as_secs_f64() >= interval {
+            let interrupted = super::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst);
+            if s.ending.is_none() && (interrupted || last_ckpt.elapsed().as_secs_f64() >= interval) {
                 write_checkpoint(&ckpt, s, vf_written != s.vf_version)?;
                 vf_written = s.vf_version;
                 // the history so far, readable while a long run goes on
                 write_history(&hist, &s.history, meta)?;
                 last_ckpt = Instant::now();
+            }
+            if interrupted {
+                return Err(Error::Interrupted(format!(
+                    "checkpoint written at t = {:.6} s of flight ({}); continue with --resume (make entry-resume)",
+                    s.time_s,
+                    ckpt.display()
+                )));
             }
             Ok(())
         };
@@ -326,57 +335,61 @@ fn plots(run_dir: &Path, cfg: &Config, s: &State, last: Option<&Snapshot>) -> Re
     )?;
     if let Some((pos, rad, temp, _)) = last {
         temperature_cut(&run_dir.join("temperature_cut.png"), pos, rad, temp, 800)?;
-        number_density(&run_dir.join("grain_density.png"), pos, 400)?;
+        // about 4 grains per bin on average over the bounding square's bins
+        let bins = ((pos.len() as f64 / 4.0).sqrt().round() as u32).clamp(8, 400);
+        number_density(&run_dir.join("grain_density.png"), pos, bins)?;
     }
     Ok(())
 }
 
 /// A cut through the middle of the meteoroid (grains with |y − ȳ| < 2 mean
-/// radii), flow from left to right, coloured by temperature (Fig. 3c); the
-/// colour bar runs from the coldest to the hottest grain of the cut.
+/// radii), flow from left to right, coloured by temperature (Fig. 3c); axes in
+/// mm from the centre, the colour bar in K from the coldest to the hottest
+/// grain of the cut.
 pub fn temperature_cut(path: &Path, centres: &[[f64; 3]], radii: &[f64], temp: &[f64], size: u32) -> Result<()> {
+    use crate::plot::maps::{panels, spheres, ColourBar, Panel};
     let n = centres.len();
-    if n == 0 {
-        return Raster::new(size, size, [255, 255, 255]).write_png(path);
-    }
-    let mean = |k: usize| centres.iter().map(|c| c[k]).sum::<f64>() / n as f64;
+    let mean = |k: usize| if n == 0 { 0.0 } else { centres.iter().map(|c| c[k]).sum::<f64>() / n as f64 };
     let (cx, cy, cz) = (mean(0), mean(1), mean(2));
-    let r_mean = radii.iter().sum::<f64>() / n as f64;
+    let r_mean = if n == 0 { 0.0 } else { radii.iter().sum::<f64>() / n as f64 };
     let cut: Vec<usize> = (0..n).filter(|&i| (centres[i][1] - cy).abs() < 2.0 * r_mean).collect();
-    let extent = cut.iter().map(|&i| (centres[i][0] - cx).abs().max((centres[i][2] - cz).abs()) + radii[i]).fold(1e-12, f64::max);
-    let (t0, t1) = cut.iter().fold((f64::INFINITY, 0.0f64), |a, &i| (a.0.min(temp[i]), a.1.max(temp[i])));
-    let bar = 40;
-    let mut img = Raster::new(size, size + bar, [255, 255, 255]);
-    let scale = 0.45 * size as f64 / extent;
-    for &i in &cut {
-        let p = centres[i];
-        let x = 0.5 * size as f64 + (p[0] - cx) * scale;
-        let y = 0.5 * size as f64 - (p[2] - cz) * scale;
-        let t = if t1 > t0 { (temp[i] - t0) / (t1 - t0) } else { 0.5 };
-        img.sphere(x, y, (radii[i] * scale).max(0.7), colormap(t));
-    }
-    for x in 0..size {
-        let c = colormap(x as f64 / (size - 1) as f64);
-        for y in size + 10..size + bar - 8 {
-            img.put(x as i64, y as i64, c);
-        }
-    }
-    img.write_png(path)
+    let extent_mm =
+        cut.iter().map(|&i| (centres[i][0] - cx).abs().max((centres[i][2] - cz).abs()) + radii[i]).fold(1e-9, f64::max) * 1e3 * 1.05;
+    let (t0, t1) = cut.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &i| (a.0.min(temp[i]), a.1.max(temp[i])));
+    let bar = if t0.is_finite() {
+        ColourBar { lo: t0, hi: t1, label: "temperature (K)".into() }
+    } else {
+        ColourBar { lo: 0.0, hi: 1.0, label: "temperature (K)".into() }
+    };
+    let draw = |f: &crate::plot::maps::Frame| {
+        spheres(f, cut.iter().map(|&i| ((centres[i][0] - cx) * 1e3, (centres[i][2] - cz) * 1e3, radii[i] * 1e3, bar.t(temp[i]))))
+    };
+    panels(
+        path,
+        (size + 130, size),
+        "Grain temperature, cut |y - y_c| < 2 mean radii (flow +x)",
+        "x (mm)",
+        "z (mm)",
+        (-extent_mm, extent_mm),
+        (-extent_mm, extent_mm),
+        &[Panel { caption: "", draw: &draw }],
+        &bar,
+    )
 }
 
-/// Number density of the grains in the x–z plane (Fig. 6), log colour scale,
-/// over the grains' bounding square.
+/// Number density of the grains in the x–z plane (Fig. 6), log colour scale
+/// (log10 of 1 + grains per bin), over the grains' bounding square; axes in mm.
 pub fn number_density(path: &Path, centres: &[[f64; 3]], bins: u32) -> Result<()> {
-    let mut img = Raster::new(bins, bins, [255, 255, 255]);
-    if centres.is_empty() {
-        return img.write_png(path);
-    }
+    use crate::plot::maps::{panels, ColourBar, Frame, Panel};
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in centres {
         for (k, c) in [p[0], p[2]].into_iter().enumerate() {
             lo[k] = lo[k].min(c);
             hi[k] = hi[k].max(c);
         }
+    }
+    if centres.is_empty() {
+        (lo, hi) = ([-1e-3; 2], [1e-3; 2]);
     }
     let side = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9) * 1.05;
     let (mx, mz) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
@@ -389,18 +402,40 @@ pub fn number_density(path: &Path, centres: &[[f64; 3]], bins: u32) -> Result<()
         }
     }
     let max = count.iter().cloned().max().unwrap_or(1).max(1) as f64;
-    for iz in 0..bins {
-        for ix in 0..bins {
-            let c = count[(iz * bins + ix) as usize];
-            if c > 0 {
-                img.put(ix as i64, (bins - 1 - iz) as i64, colormap((c as f64).ln_1p() / max.ln_1p()));
+    let bar = ColourBar { lo: 0.0, hi: max.ln_1p() / std::f64::consts::LN_10, label: "log10(1 + grains per bin)".into() };
+    let half_mm = 0.5 * side * 1e3;
+    let (x0, z0) = ((mx - 0.5 * side) * 1e3, (mz - 0.5 * side) * 1e3);
+    let bin_mm = side * 1e3 / bins as f64;
+    let draw = |f: &Frame| {
+        let mut img = Raster::new(f.width, f.height, [255, 255, 255]);
+        for py in 0..f.height {
+            for px in 0..f.width {
+                let x = f.x.0 + (px as f64 + 0.5) / f.width as f64 * (f.x.1 - f.x.0);
+                let z = f.y.1 - (py as f64 + 0.5) / f.height as f64 * (f.y.1 - f.y.0);
+                let (ix, iz) = (((x - x0) / bin_mm).floor(), ((z - z0) / bin_mm).floor());
+                if ix >= 0.0 && iz >= 0.0 && (ix as u32) < bins && (iz as u32) < bins {
+                    let c = count[(iz as u32 * bins + ix as u32) as usize];
+                    if c > 0 {
+                        img.put(px as i64, py as i64, colormap(bar.t((c as f64).ln_1p() / std::f64::consts::LN_10)));
+                    }
+                }
             }
         }
-    }
-    img.write_png(path)
+        img
+    };
+    panels(
+        path,
+        (800 + 130, 800),
+        &format!("Grain number density in the x-z plane ({bins} x {bins} bins of {:.3} mm)", bin_mm),
+        "x (mm)",
+        "z (mm)",
+        (mx * 1e3 - half_mm, mx * 1e3 + half_mm),
+        (mz * 1e3 - half_mm, mz * 1e3 + half_mm),
+        &[Panel { caption: "", draw: &draw }],
+        &bar,
+    )
 }
 
-/// Reads `entry_history.parquet` back (ours: the columns of `ENTRY_HISTORY`).
 pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
     let t = crate::io::read_table(path, &ENTRY_HISTORY)?;
     let f = |c: &str| t.f64(c).to_vec();
@@ -480,6 +515,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
 /// the run goes on or after it was stopped: `entry_history.parquet` (as of the
 /// last checkpoint) and the newest snapshot.
 pub fn plots_only(cfg: &Config, run_dir: &Path) -> Result<usize> {
+    // no lock: it runs beside a long run, and writes only pictures (atomically)
     let history = read_history(&run_dir.join(ENTRY_HISTORY.file))?;
     let mut snaps: Vec<PathBuf> = std::fs::read_dir(run_dir.join("snapshots"))
         .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).filter(|p| p.extension().is_some_and(|x| x == "parquet")).collect())

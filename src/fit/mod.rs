@@ -234,6 +234,8 @@ pub fn fit(cfg: &Config, sep: &Separated, obs: &Observation, progress: &dyn Fn(&
 }
 
 pub const STAGE: &str = "dustball-fit";
+/// The files the fit owns in a run directory (replaced as one set).
+pub const OUTPUTS: &[&str] = &["fit.parquet", "fit.png"];
 /// Sections the fit reads: those of the ablation stage plus `[fit]`.
 pub const SECTIONS: &[&str] = &["material", "atmosphere", "trajectory", "flow", "radiation", "ablation", "products", "fit"];
 
@@ -254,6 +256,7 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
     use crate::io::schema::{FIT, SEPARATED};
     use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
     let t0 = std::time::Instant::now();
+    let lock = crate::io::RunDirLock::acquire(run_dir, STAGE)?;
     let obs = read_observation(observed)?;
     let input = run_dir.join(SEPARATED.file);
     let (sep, _) = crate::entry::read_separated(&input)?;
@@ -288,6 +291,7 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
     let obs_name = observed.file_name().and_then(|n| n.to_str()).unwrap_or("observed").to_string();
     meta.inputs.insert(obs_name, file_hash(observed)?);
     let e = &result.evaluations;
+    let set = lock.begin_outputs(STAGE, OUTPUTS)?;
     write_table(
         &run_dir.join(FIT.file),
         &FIT,
@@ -322,6 +326,7 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
         ],
         true,
     )?;
+    set.complete()?;
     Ok(Summary {
         heat_of_ablation_J_kg: b.heat_of_ablation_J_kg,
         luminous_efficiency: b.luminous_efficiency,

@@ -2,10 +2,12 @@
 
 pub mod meta;
 pub mod parquet_io;
+pub mod run_dir;
 pub mod schema;
 
 pub use meta::ArtifactMeta;
 pub use parquet_io::{read_table, write_table, ColumnData, TableData};
+pub use run_dir::{OutputSet, RunDirLock};
 
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! The one Parquet writer and reader of the pipeline (arrow-rs).
 
 use super::meta::ArtifactMeta;
-use super::schema::{DType, TableSchema};
+use super::schema::{Column, DType, TableSchema};
 use crate::error::{Error, Result};
 use arrow_array::{Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
@@ -71,6 +71,11 @@ pub struct TableData {
 }
 
 impl TableData {
+    /// Whether the file had this column (an optional column may be absent).
+    pub fn has(&self, name: &str) -> bool {
+        self.columns.contains_key(name)
+    }
+
     pub fn meta(&self) -> Option<ArtifactMeta> {
         ArtifactMeta::from_pairs(&self.metadata)
     }
@@ -86,6 +91,30 @@ impl TableData {
             _ => panic!("column {name} was checked to be u32"),
         }
     }
+}
+
+/// Key-value metadata holding the SHA-256 of the table's decoded values, and
+/// the columns it covers (comma-separated, in order). The Parquet writer of the
+/// `parquet` crate writes no page CRCs, so the reader checks this digest: a
+/// flipped byte that still decodes changes a value, and the digest with it.
+pub const VALUES_DIGEST_KEY: &str = "dustball.values_sha256";
+pub const VALUES_COLUMNS_KEY: &str = "dustball.values_columns";
+
+/// SHA-256 over the named columns' values (little-endian, logical types).
+fn values_digest<'a>(cols: impl Iterator<Item = (&'a str, &'a ColumnData)>) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for (name, c) in cols {
+        h.update(name.as_bytes());
+        h.update([0u8]);
+        match c {
+            ColumnData::U32(v) => v.iter().for_each(|x| h.update(x.to_le_bytes())),
+            ColumnData::I64(v) => v.iter().for_each(|x| h.update(x.to_le_bytes())),
+            ColumnData::F64(v) => v.iter().for_each(|x| h.update(x.to_bits().to_le_bytes())),
+            ColumnData::Bool(v) => v.iter().for_each(|&x| h.update([x as u8])),
+        }
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Writes a table atomically. `columns` follow `schema.columns` in order; NaN
@@ -116,9 +145,13 @@ pub fn write_table(path: &Path, schema: &TableSchema, columns: Vec<ColumnData>, 
     let mut smd = HashMap::new();
     smd.insert("dustball.frame".to_string(), schema.frame.to_string());
     let arrow_schema = Arc::new(Schema::new(fields).with_metadata(smd));
+    let digest = values_digest(schema.columns.iter().map(|c| c.name).zip(&columns));
+    let names: Vec<&str> = schema.columns.iter().map(|c| c.name).collect();
     let arrays: Vec<ArrayRef> = columns.into_iter().map(|c| c.into_arrow()).collect();
     let batch = RecordBatch::try_new(arrow_schema.clone(), arrays).map_err(|e| Error::Internal(e.to_string()))?;
-    let kv: Vec<KeyValue> = meta.to_pairs().into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
+    let mut kv: Vec<KeyValue> = meta.to_pairs().into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
+    kv.push(KeyValue::new(VALUES_DIGEST_KEY.to_string(), digest));
+    kv.push(KeyValue::new(VALUES_COLUMNS_KEY.to_string(), names.join(",")));
     let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::try_new(1).expect("level")))
         .set_key_value_metadata(Some(kv))
@@ -146,7 +179,8 @@ pub fn read_table(path: &Path, schema: &TableSchema) -> Result<TableData> {
         }
     }
     let file_schema = builder.schema().clone();
-    for c in schema.columns {
+    let present: Vec<&Column> = schema.columns.iter().filter(|c| !c.optional || file_schema.field_with_name(c.name).is_ok()).collect();
+    for c in &present {
         match file_schema.field_with_name(c.name) {
             Err(_) => return Err(Error::input(path, format!("column `{}` is missing (expected {:?})", c.name, c.dtype))),
             Ok(f) => {
@@ -157,8 +191,7 @@ pub fn read_table(path: &Path, schema: &TableSchema) -> Result<TableData> {
         }
     }
     let reader = builder.build().map_err(|e| Error::input(path, format!("corrupt Parquet file: {e}")))?;
-    let mut cols: BTreeMap<String, ColumnData> = schema
-        .columns
+    let mut cols: BTreeMap<String, ColumnData> = present
         .iter()
         .map(|c| {
             let empty = match c.dtype {
@@ -174,12 +207,28 @@ pub fn read_table(path: &Path, schema: &TableSchema) -> Result<TableData> {
     for batch in reader {
         let batch = batch.map_err(|e| Error::input(path, format!("corrupt Parquet file: {e}")))?;
         rows += batch.num_rows();
-        for c in schema.columns {
+        for c in &present {
             let arr = batch.column_by_name(c.name).expect("checked above");
             if arr.null_count() > 0 {
                 return Err(Error::input(path, format!("column `{}` has missing (null) values", c.name)));
             }
             append(cols.get_mut(c.name).expect("present"), arr, c.name, path)?;
+        }
+    }
+    // a file of ours carries the digest of its values: verify it (a user's
+    // file without one, or one whose columns we did not all read, is taken as is)
+    if let (Some(want), Some(names)) = (metadata.get(VALUES_DIGEST_KEY), metadata.get(VALUES_COLUMNS_KEY)) {
+        let names: Vec<&str> = names.split(',').collect();
+        if names.iter().all(|n| cols.contains_key(*n)) {
+            let got = values_digest(names.iter().map(|n| (*n, &cols[*n])));
+            if &got != want {
+                return Err(Error::input(
+                    path,
+                    "is corrupt: its values do not match the checksum written with them (metadata dustball.values_sha256); \
+                     re-run the stage that wrote it"
+                        .to_string(),
+                ));
+            }
         }
     }
     Ok(TableData { columns: cols, metadata, rows })

@@ -18,6 +18,9 @@ pub struct Column {
     pub dtype: DType,
     pub unit: &'static str,
     pub doc: &'static str,
+    /// Derived data a reader can do without: a file lacking it is accepted
+    /// and the reader computes it (always written).
+    pub optional: bool,
 }
 
 /// One artifact table.
@@ -31,7 +34,12 @@ pub struct TableSchema {
 }
 
 const fn col(name: &'static str, dtype: DType, unit: &'static str, doc: &'static str) -> Column {
-    Column { name, dtype, unit, doc }
+    Column { name, dtype, unit, doc, optional: false }
+}
+
+/// A column a reader recomputes when a file lacks it.
+const fn derived(name: &'static str, dtype: DType, unit: &'static str, doc: &'static str) -> Column {
+    Column { name, dtype, unit, doc, optional: true }
 }
 
 /// `aggregate.parquet`, written by `dustball-aggregate` (Sect. 2.3). Positions
@@ -47,7 +55,12 @@ pub const AGGREGATE: TableSchema = TableSchema {
         col("z_m", DType::F64, "m", "centre z"),
         col("radius_m", DType::F64, "m", "grain radius r_i, Eq. 8"),
         col("mass_kg", DType::F64, "kg", "grain mass m_i"),
-        col("bonds", DType::U32, "", "number of grains in contact (at the equilibrium overlap of Eq. 6)"),
+        derived(
+            "bonds",
+            DType::U32,
+            "",
+            "number of grains in contact (at the equilibrium overlap of Eq. 6); optional on input, recomputed from the geometry",
+        ),
     ],
 };
 

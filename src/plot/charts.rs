@@ -11,7 +11,7 @@ use std::sync::Once;
 
 static FONT: Once = Once::new();
 
-fn font() {
+pub(crate) fn font() {
     FONT.call_once(|| {
         // DejaVu Sans (assets/DejaVuSans.LICENSE), embedded so no system font is needed
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../assets/DejaVuSans.ttf"));
@@ -49,6 +49,10 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = 0.03 * (b - a);
     (a - pad, b + pad)
+}
+
+pub(crate) fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    err(path, e)
 }
 
 fn err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -187,9 +191,10 @@ fn thi_image(path: &Path, size: (u32, u32), p: &Products) -> Result<()> {
     {
         let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(path, e))?;
+        let (main, bar_area) = root.split_horizontally(size.0.saturating_sub(130));
         let (t0, t1) = range(t.iter().cloned());
         let (h0, h1) = range(h.iter().map(|x| x / 1e3));
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(&main)
             .caption("Time-height intensity scan (log10 W, 4 decades)", ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(45)
@@ -227,6 +232,12 @@ fn thi_image(path: &Path, size: (u32, u32), p: &Products) -> Result<()> {
                 }))
                 .map_err(|e| err(path, e))?;
         }
+        let top = if vmax > 0.0 { vmax.log10() } else { 0.0 };
+        let bar = super::maps::ColourBar { lo: top - 4.0, hi: top, label: "log10 intensity (W)".into() };
+        super::maps::draw_colour_bar(&bar_area, &bar, path)?;
+        let top = if vmax > 0.0 { vmax.log10() } else { 0.0 };
+        let bar = super::maps::ColourBar { lo: top - 4.0, hi: top, label: "log10 intensity (W)".into() };
+        super::maps::draw_colour_bar(&bar_area, &bar, path)?;
         root.present().map_err(|e| err(path, e))?;
     }
     Raster { width: size.0, height: size.1, data: buf }.write_png(path)

@@ -2,9 +2,8 @@
 //! through the middle (right, grains with |y − ȳ| < 2 mean radii), flow from
 //! left to right (+x), z up. Colour: the grain's heat-transfer coefficient
 //! q_i / (½ρU³ π r_i²) on a fixed scale from 0 (dark) to 1.2 (bright), the
-//! bar along the bottom; a fully exposed grain in hypersonic flow is near 1.
+//! labelled colour bar on the right, axes in mm from the centre; a fully exposed grain in hypersonic flow is near 1.
 
-use super::raster::{colormap, Raster};
 use crate::error::Result;
 use crate::flow::FlowSolution;
 use std::f64::consts::PI;
@@ -14,34 +13,30 @@ use std::path::Path;
 pub const HEAT_SCALE_MAX: f64 = 1.2;
 
 pub fn write_heat_cut(path: &Path, centres: &[[f64; 3]], radii: &[f64], sol: &FlowSolution, size: u32) -> Result<()> {
+    use super::maps::{panels, spheres, ColourBar, Frame, Panel};
     let n = centres.len();
     let e = sol.free_stream.energy_flux();
     let coeff: Vec<f64> = (0..n).map(|i| sol.heat_W[i] / (e * PI * radii[i] * radii[i])).collect();
-    let mean = |k: usize| centres.iter().map(|c| c[k]).sum::<f64>() / n as f64;
+    let mean = |k: usize| if n == 0 { 0.0 } else { centres.iter().map(|c| c[k]).sum::<f64>() / n as f64 };
     let (cx, cy, cz) = (mean(0), mean(1), mean(2));
-    let extent = centres.iter().zip(radii).map(|(p, r)| (p[0] - cx).abs().max((p[2] - cz).abs()) + r).fold(1e-12, f64::max);
-    let bar = 40;
-    let mut img = Raster::new(2 * size, size + bar, [255, 255, 255]);
-    let scale = 0.45 * size as f64 / extent;
-    let r_mean = radii.iter().sum::<f64>() / n as f64;
+    let extent_mm = centres.iter().zip(radii).map(|(p, r)| (p[0] - cx).abs().max((p[2] - cz).abs()) + r).fold(1e-9, f64::max) * 1e3 * 1.05;
+    let r_mean = if n == 0 { 0.0 } else { radii.iter().sum::<f64>() / n as f64 };
+    // back to front along y, so that the nearer grains are drawn over the farther ones
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| centres[b][1].total_cmp(&centres[a][1]));
-    for (panel, cut) in [(0u32, false), (1u32, true)] {
-        for &i in &order {
-            let p = centres[i];
-            if cut && (p[1] - cy).abs() > 2.0 * r_mean {
-                continue;
-            }
-            let x = (panel * size) as f64 + 0.5 * size as f64 + (p[0] - cx) * scale;
-            let y = 0.5 * size as f64 - (p[2] - cz) * scale;
-            img.sphere(x, y, (radii[i] * scale).max(0.7), colormap(coeff[i] / HEAT_SCALE_MAX));
-        }
-    }
-    for x in 0..2 * size {
-        let c = colormap(x as f64 / (2 * size - 1) as f64);
-        for y in size + 10..size + bar - 8 {
-            img.put(x as i64, y as i64, c);
-        }
-    }
-    img.write_png(path)
+    let bar = ColourBar { lo: 0.0, hi: HEAT_SCALE_MAX, label: "q / (rho U^3 pi r^2 / 2)  (-)".into() };
+    let item = |i: usize| ((centres[i][0] - cx) * 1e3, (centres[i][2] - cz) * 1e3, radii[i] * 1e3, bar.t(coeff[i]));
+    let side = |f: &Frame| spheres(f, order.iter().map(|&i| item(i)));
+    let cut = |f: &Frame| spheres(f, order.iter().filter(|&&i| (centres[i][1] - cy).abs() <= 2.0 * r_mean).map(|&i| item(i)));
+    panels(
+        path,
+        (2 * size + 130, size),
+        "Grain heat-transfer coefficient (flow +x)",
+        "x (mm)",
+        "z (mm)",
+        (-extent_mm, extent_mm),
+        (-extent_mm, extent_mm),
+        &[Panel { caption: "side view", draw: &side }, Panel { caption: "cut |y - y_c| < 2 mean radii", draw: &cut }],
+        &bar,
+    )
 }

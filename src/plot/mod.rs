@@ -3,4 +3,5 @@
 pub mod aggregate;
 pub mod charts;
 pub mod flow;
+pub mod maps;
 pub mod raster;
