@@ -93,13 +93,14 @@ pub fn run(cfg: &Config, run_dir: &Path, progress: &(dyn Fn() + Sync), on_total:
     }
     on_total(sep.len());
     let air = AtmosphereTable::new(&cfg.atmosphere)?;
+    // the inputs are good: the old outputs go now, so that a set is never a mix of two runs
+    let set = lock.begin_outputs(STAGE, OUTPUTS)?;
     let t0 = std::time::Instant::now();
     let tracks = simulate(cfg, &sep, &air, progress)?;
     let integration_s = t0.elapsed().as_secs_f64();
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(SEPARATED.file.into(), file_hash(&input)?);
     let t1 = std::time::Instant::now();
-    let set = lock.begin_outputs(STAGE, OUTPUTS)?;
     write_tracks(&run_dir.join(TRACKS.file), cfg, &tracks, &meta)?;
     let write_tracks_s = t1.elapsed().as_secs_f64();
     let t2 = std::time::Instant::now();

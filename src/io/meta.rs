@@ -64,7 +64,9 @@ impl ArtifactMeta {
     pub fn from_pairs(pairs: &BTreeMap<String, String>) -> Option<Self> {
         let get = |k: &str| pairs.get(&format!("{PREFIX}{k}")).cloned();
         let stage = get("stage")?;
-        let known = ["stage", "version", "config_sections", "config_toml", "config_hash", "inputs", "seed"];
+        // the values checksum belongs to the file, not to the provenance (parquet_io)
+        let known =
+            ["stage", "version", "config_sections", "config_toml", "config_hash", "inputs", "seed", "values_sha256", "values_columns"];
         let extra = pairs
             .iter()
             .filter_map(|(k, v)| k.strip_prefix(PREFIX).map(|s| (s.to_string(), v.clone())))

@@ -34,3 +34,16 @@ pub fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
     }
     out
 }
+
+/// The key-value metadata of a Parquet file.
+pub fn metadata(path: &Path) -> std::collections::HashMap<String, String> {
+    use parquet::file::reader::FileReader;
+    let file = std::fs::File::open(path).unwrap();
+    let reader = parquet::file::reader::SerializedFileReader::new(file).unwrap();
+    reader
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| kv.iter().map(|p| (p.key.clone(), p.value.clone().unwrap_or_default())).collect())
+        .unwrap_or_default()
+}
