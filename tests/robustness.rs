@@ -14,6 +14,7 @@ fn bin(name: &str) -> PathBuf {
         "dustball-entry" => env!("CARGO_BIN_EXE_dustball-entry"),
         "dustball-ablate" => env!("CARGO_BIN_EXE_dustball-ablate"),
         "dustball-flow" => env!("CARGO_BIN_EXE_dustball-flow"),
+        "dustball-collide" => env!("CARGO_BIN_EXE_dustball-collide"),
         other => panic!("no stage {other}"),
     })
 }
@@ -90,7 +91,7 @@ fn dead_pid() -> u32 {
 
 #[test]
 fn an_aggregate_without_bonds_is_accepted_and_its_contacts_come_from_the_geometry() {
-    use dustball::io::schema::{Column, DType, TableSchema, AGGREGATE};
+    use dustball::io::schema::{Column, TableSchema, AGGREGATE};
     let d = prepared("nobonds");
     let ours = dustball::aggregate::read_aggregate(&d.join("aggregate.parquet")).unwrap();
     assert!(!ours.bonds_from_geometry);
@@ -407,9 +408,9 @@ fn ctrl_c_checkpoints_and_resume_checks_every_input_and_names_a_changed_key() {
     let d = tmp("resume");
     ok(&run("dustball-aggregate", &d, &[]), "aggregate");
     let slow = ["entry.max_dem_time_s=3e-3", "entry.snapshot_interval_s=1"];
-    let mut child =
+    let child =
         stage("dustball-entry", &d, &slow).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
-    // wait until the DEM runs (the history has a row), then Ctrl-C
+    // Ctrl-C once the stage runs (its DEM phase takes ~20 s); the handler is in place within ms
     std::thread::sleep(std::time::Duration::from_millis(1500));
     let pid = child.id().to_string();
     assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
@@ -434,6 +435,28 @@ fn ctrl_c_checkpoints_and_resume_checks_every_input_and_names_a_changed_key() {
     ok(&out, "resume");
     assert!(d.join("separated.parquet").exists());
     assert!(!d.join(".dustball-entry.incomplete").exists());
+}
+
+// ---------------------------------------------------------------- item 8 (settings that gave wrong results with exit 0)
+
+#[test]
+fn settings_that_gave_empty_or_wrong_results_are_refused() {
+    let d = tmp("settings");
+    // a DEM step longer than the collision: it used to report "restitution 1.0"
+    let out = Command::new(bin("dustball-collide"))
+        .args(["--diameter-m", "30e-6", "--speed-m-s", "1", "--set", "dem.time_step_s=1e-3"])
+        .output()
+        .unwrap();
+    refused(&out, &["dem.time_step_s", "0.001", "must be at most", "deepest overlap"]);
+    assert!(out.stdout.is_empty(), "a result was printed: {}", String::from_utf8_lossy(&out.stdout));
+    // a meteoroid faster than any bound to the Sun: no tracks at all
+    refused(&run("dustball-aggregate", &d, &["trajectory.initial_speed_m_s=1e6"]), &["trajectory.initial_speed_m_s", "75000 m/s"]);
+    // a break-up below the end of the ablation: empty products
+    refused(
+        &run("dustball-entry", &d, &["entry.mode=\"instant-breakup\"", "entry.breakup_height_m=50e3"]),
+        &["entry.breakup_height_m", "ablation.min_height_m"],
+    );
+    assert!(files(&d).is_empty(), "{:?}", files(&d));
 }
 
 // ---------------------------------------------------------------- item 10 (colour pictures)
