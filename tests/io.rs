@@ -81,3 +81,46 @@ fn missing_corrupt_and_incomplete_inputs_name_the_file() {
     let e = read_aggregate(&p).unwrap_err();
     assert!(e.to_string().contains("partial.parquet") && e.to_string().contains("`radius_m` is missing"), "{e}");
 }
+
+/// Columns written by name land in the schema's order whatever order they are
+/// given in; a missing, unknown, repeated or mistyped column is refused.
+#[test]
+fn named_columns_cannot_be_swapped_silently() {
+    use dustball::io::schema::AGGREGATE;
+    use dustball::io::write_named;
+    let dir = tmp("named");
+    let meta = ArtifactMeta::new("test-stage", &Config::default(), &[], None);
+    let f = |v: f64| ColumnData::F64(vec![v; 3]);
+    let given = || {
+        vec![
+            ("z_m", f(3.0)),
+            ("x_m", f(1.0)),
+            ("y_m", f(2.0)),
+            ("grain_id", ColumnData::U32(vec![0, 1, 2])),
+            ("mass_kg", f(5.0)),
+            ("radius_m", f(4.0)),
+            ("bonds", ColumnData::U32(vec![0; 3])),
+        ]
+    };
+    let path = dir.join("aggregate.parquet");
+    write_named(&path, &AGGREGATE, given(), &meta).unwrap();
+    let back = read_table(&path, &AGGREGATE).unwrap();
+    for (name, v) in [("x_m", 1.0), ("y_m", 2.0), ("z_m", 3.0), ("radius_m", 4.0), ("mass_kg", 5.0)] {
+        assert_eq!(back.f64(name), &[v; 3], "{name}");
+    }
+    let mut missing = given();
+    missing.retain(|(n, _)| *n != "y_m");
+    assert!(write_named(&dir.join("m.parquet"), &AGGREGATE, missing, &meta).is_err());
+    let mut extra = given();
+    extra.push(("w_m", f(0.0)));
+    assert!(write_named(&dir.join("e.parquet"), &AGGREGATE, extra, &meta).is_err());
+    let mut twice = given();
+    twice.push(("x_m", f(0.0)));
+    assert!(write_named(&dir.join("t.parquet"), &AGGREGATE, twice, &meta).is_err());
+    let mut mistyped = given();
+    mistyped[3] = ("grain_id", f(0.0));
+    assert!(write_named(&dir.join("y.parquet"), &AGGREGATE, mistyped, &meta).is_err());
+    for p in ["m", "e", "t", "y"] {
+        assert!(!dir.join(format!("{p}.parquet")).exists());
+    }
+}

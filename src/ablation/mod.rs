@@ -12,7 +12,7 @@ use crate::config::Config;
 use crate::entry::{read_separated, Separated};
 use crate::error::{Error, Result};
 use crate::io::schema::{SEPARATED, TRACKS};
-use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
+use crate::io::{file_hash, ArtifactMeta, ColumnData};
 use crate::trajectory::Earth;
 use grain::{Env, GrainModel};
 use rayon::prelude::*;
@@ -148,18 +148,18 @@ pub fn write_tracks(path: &Path, cfg: &Config, tracks: &[Track], meta: &Artifact
         cols[5].extend_from_slice(&t.luminosity_W);
     }
     let [h, d, s, m, temp, l] = cols;
-    write_table(
+    crate::io::write_named(
         path,
         &TRACKS,
         vec![
-            ColumnData::U32(id),
-            ColumnData::F64(time),
-            ColumnData::F64(h),
-            ColumnData::F64(d),
-            ColumnData::F64(s),
-            ColumnData::F64(m),
-            ColumnData::F64(temp),
-            ColumnData::F64(l),
+            ("grain_id", ColumnData::U32(id)),
+            ("time_s", ColumnData::F64(time)),
+            ("height_m", ColumnData::F64(h)),
+            ("distance_m", ColumnData::F64(d)),
+            ("speed_m_s", ColumnData::F64(s)),
+            ("mass_kg", ColumnData::F64(m)),
+            ("temperature_K", ColumnData::F64(temp)),
+            ("luminosity_W", ColumnData::F64(l)),
         ],
         meta,
     )

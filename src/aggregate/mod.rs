@@ -8,7 +8,7 @@ pub use build::{build, build_once, Aggregate};
 use crate::config::Config;
 use crate::error::Result;
 use crate::io::schema::AGGREGATE;
-use crate::io::{write_table, ArtifactMeta, ColumnData, TableData};
+use crate::io::{write_named, ArtifactMeta, ColumnData, TableData};
 use std::path::Path;
 
 /// Config sections stage 1 reads.
@@ -62,15 +62,15 @@ pub fn run(cfg: &Config, run_dir: &Path, progress: build::Progress) -> Result<Su
 pub fn write_aggregate(path: &Path, agg: &Aggregate, meta: &ArtifactMeta) -> Result<()> {
     let n = agg.len();
     let cols = vec![
-        ColumnData::U32((0..n as u32).collect()),
-        ColumnData::F64(agg.position.iter().map(|p| p[0]).collect()),
-        ColumnData::F64(agg.position.iter().map(|p| p[1]).collect()),
-        ColumnData::F64(agg.position.iter().map(|p| p[2]).collect()),
-        ColumnData::F64(agg.radius.clone()),
-        ColumnData::F64(agg.mass.clone()),
-        ColumnData::U32(agg.bonds.iter().map(|b| b.len() as u32).collect()),
+        ("grain_id", ColumnData::U32((0..n as u32).collect())),
+        ("x_m", ColumnData::F64(agg.position.iter().map(|p| p[0]).collect())),
+        ("y_m", ColumnData::F64(agg.position.iter().map(|p| p[1]).collect())),
+        ("z_m", ColumnData::F64(agg.position.iter().map(|p| p[2]).collect())),
+        ("radius_m", ColumnData::F64(agg.radius.clone())),
+        ("mass_kg", ColumnData::F64(agg.mass.clone())),
+        ("bonds", ColumnData::U32(agg.bonds.iter().map(|b| b.len() as u32).collect())),
     ];
-    write_table(path, &AGGREGATE, cols, meta)
+    write_named(path, &AGGREGATE, cols, meta)
 }
 
 /// Grains read back from `aggregate.parquet`.

@@ -11,7 +11,7 @@ use crate::aggregate::read_aggregate;
 use crate::config::{Config, EntryMode};
 use crate::error::Result;
 use crate::io::schema::{AGGREGATE, SEPARATED};
-use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
+use crate::io::{file_hash, ArtifactMeta, ColumnData};
 use std::path::Path;
 
 pub const STAGE: &str = "dustball-entry";
@@ -130,21 +130,21 @@ pub fn run_with(cfg: &Config, run_dir: &Path, opts: RunOptions) -> Result<Summar
 
 pub fn write_separated(path: &Path, s: &Separated, meta: &ArtifactMeta) -> Result<()> {
     let c = |k: usize, v: &[[f64; 3]]| ColumnData::F64(v.iter().map(|p| p[k]).collect());
-    write_table(
+    crate::io::write_named(
         path,
         &SEPARATED,
         vec![
-            ColumnData::U32(s.grain_id.clone()),
-            ColumnData::F64(s.release_time_s.clone()),
-            c(0, &s.position_m),
-            c(1, &s.position_m),
-            c(2, &s.position_m),
-            c(0, &s.velocity_m_s),
-            c(1, &s.velocity_m_s),
-            c(2, &s.velocity_m_s),
-            ColumnData::F64(s.mass_kg.clone()),
-            ColumnData::F64(s.radius_m.clone()),
-            ColumnData::F64(s.temperature_K.clone()),
+            ("grain_id", ColumnData::U32(s.grain_id.clone())),
+            ("release_time_s", ColumnData::F64(s.release_time_s.clone())),
+            ("x_m", c(0, &s.position_m)),
+            ("y_m", c(1, &s.position_m)),
+            ("z_m", c(2, &s.position_m)),
+            ("vx_m_s", c(0, &s.velocity_m_s)),
+            ("vy_m_s", c(1, &s.velocity_m_s)),
+            ("vz_m_s", c(2, &s.velocity_m_s)),
+            ("mass_kg", ColumnData::F64(s.mass_kg.clone())),
+            ("radius_m", ColumnData::F64(s.radius_m.clone())),
+            ("temperature_K", ColumnData::F64(s.temperature_K.clone())),
         ],
         meta,
     )

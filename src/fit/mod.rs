@@ -254,7 +254,7 @@ pub struct Summary {
 /// Fits L (and τ) to `observed`, writes `fit.parquet` and `fit.png` in `run_dir`.
 pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Evaluation)) -> Result<Summary> {
     use crate::io::schema::{FIT, SEPARATED};
-    use crate::io::{file_hash, write_table, ArtifactMeta, ColumnData};
+    use crate::io::{file_hash, ArtifactMeta, ColumnData};
     let t0 = std::time::Instant::now();
     let lock = crate::io::RunDirLock::acquire(run_dir, STAGE)?;
     let obs = read_observation(observed)?;
@@ -292,17 +292,17 @@ pub fn run(cfg: &Config, run_dir: &Path, observed: &Path, progress: &dyn Fn(&Eva
     meta.inputs.insert(obs_name, file_hash(observed)?);
     let e = &result.evaluations;
     let set = lock.begin_outputs(STAGE, OUTPUTS)?;
-    write_table(
+    crate::io::write_named(
         &run_dir.join(FIT.file),
         &FIT,
         vec![
-            ColumnData::U32((0..e.len() as u32).collect()),
-            ColumnData::F64(e.iter().map(|x| x.heat_of_ablation_J_kg).collect()),
-            ColumnData::F64(e.iter().map(|x| x.luminous_efficiency).collect()),
+            ("evaluation", ColumnData::U32((0..e.len() as u32).collect())),
+            ("heat_of_ablation_J_kg", ColumnData::F64(e.iter().map(|x| x.heat_of_ablation_J_kg).collect())),
+            ("luminous_efficiency", ColumnData::F64(e.iter().map(|x| x.luminous_efficiency).collect())),
             // an evaluation without overlap has no RMS: write the objective there
-            ColumnData::F64(e.iter().map(|x| if x.rms_mag.is_finite() { x.rms_mag } else { x.objective_mag }).collect()),
-            ColumnData::U32(e.iter().map(|x| x.overlap_points).collect()),
-            ColumnData::Bool((0..e.len()).map(|i| i == result.best).collect()),
+            ("rms_mag", ColumnData::F64(e.iter().map(|x| if x.rms_mag.is_finite() { x.rms_mag } else { x.objective_mag }).collect())),
+            ("overlap_points", ColumnData::U32(e.iter().map(|x| x.overlap_points).collect())),
+            ("best", ColumnData::Bool((0..e.len()).map(|i| i == result.best).collect())),
         ],
         &meta,
     )?;

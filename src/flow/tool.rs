@@ -7,7 +7,7 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::geometry::grid::SphereGrid;
 use crate::io::schema::{GRAIN_LOADS, VIEW_FACTORS, VIEW_FACTOR_GRAINS};
-use crate::io::{write_table, ArtifactMeta, ColumnData};
+use crate::io::{write_named, ArtifactMeta, ColumnData};
 use crate::radiation::{view_factors, ViewFactors};
 use serde_json::json;
 use std::f64::consts::PI;
@@ -184,19 +184,19 @@ pub fn write_grain_loads(path: &Path, ids: &[u32], sol: &FlowSolution, wall_K: &
     let col = |k: usize| ColumnData::F64(sol.force_N.iter().map(|f| f[k]).collect());
     let err = |k: usize| ColumnData::F64(sol.force_err_N.iter().map(|f| f[k]).collect());
     let cols = vec![
-        ColumnData::U32(ids.to_vec()),
-        col(0),
-        col(1),
-        col(2),
-        ColumnData::F64(sol.heat_W.clone()),
-        ColumnData::I64(sol.hits.iter().map(|&h| h as i64).collect()),
-        err(0),
-        err(1),
-        err(2),
-        ColumnData::F64(sol.heat_err_W.clone()),
-        ColumnData::F64(wall_K.to_vec()),
+        ("grain_id", ColumnData::U32(ids.to_vec())),
+        ("fx_N", col(0)),
+        ("fy_N", col(1)),
+        ("fz_N", col(2)),
+        ("heat_W", ColumnData::F64(sol.heat_W.clone())),
+        ("hits", ColumnData::I64(sol.hits.iter().map(|&h| h as i64).collect())),
+        ("fx_err_N", err(0)),
+        ("fy_err_N", err(1)),
+        ("fz_err_N", err(2)),
+        ("heat_err_W", ColumnData::F64(sol.heat_err_W.clone())),
+        ("wall_temperature_K", ColumnData::F64(wall_K.to_vec())),
     ];
-    write_table(path, &GRAIN_LOADS, cols, meta)
+    write_named(path, &GRAIN_LOADS, cols, meta)
 }
 
 /// Writes `view_factors.parquet` and `view_factor_grains.parquet`.
@@ -213,20 +213,25 @@ pub fn write_view_factors(run_dir: &Path, ids: &[u32], radii: &[f64], vf: &ViewF
             err.push(vf.error(f));
         }
     }
-    write_table(
+    write_named(
         &run_dir.join(VIEW_FACTORS.file),
         &VIEW_FACTORS,
-        vec![ColumnData::U32(from), ColumnData::U32(to), ColumnData::F64(value), ColumnData::F64(err)],
+        vec![
+            ("from_grain_id", ColumnData::U32(from)),
+            ("to_grain_id", ColumnData::U32(to)),
+            ("view_factor", ColumnData::F64(value)),
+            ("view_factor_err", ColumnData::F64(err)),
+        ],
         meta,
     )?;
-    write_table(
+    write_named(
         &run_dir.join(VIEW_FACTOR_GRAINS.file),
         &VIEW_FACTOR_GRAINS,
         vec![
-            ColumnData::U32(ids.to_vec()),
-            ColumnData::F64(radii.iter().map(|r| 4.0 * PI * r * r).collect()),
-            ColumnData::F64(vf.escape.clone()),
-            ColumnData::F64(vf.buried.clone()),
+            ("grain_id", ColumnData::U32(ids.to_vec())),
+            ("area_m2", ColumnData::F64(radii.iter().map(|r| 4.0 * PI * r * r).collect())),
+            ("escape_fraction", ColumnData::F64(vf.escape.clone())),
+            ("buried_fraction", ColumnData::F64(vf.buried.clone())),
         ],
         meta,
     )

@@ -6,7 +6,7 @@ pub mod run_dir;
 pub mod schema;
 
 pub use meta::ArtifactMeta;
-pub use parquet_io::{read_table, write_table, ColumnData, TableData};
+pub use parquet_io::{read_table, write_named, write_table, ColumnData, TableData};
 pub use run_dir::{OutputSet, RunDirLock};
 
 use crate::error::{Error, Result};

@@ -117,6 +117,34 @@ fn values_digest<'a>(cols: impl Iterator<Item = (&'a str, &'a ColumnData)>) -> S
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// Writes a table atomically from columns named as in `schema`, in any order:
+/// every schema column exactly once, with its type, and no other. Two columns
+/// of the same type cannot be swapped silently, as they could by position.
+pub fn write_named(path: &Path, schema: &TableSchema, mut columns: Vec<(&str, ColumnData)>, meta: &ArtifactMeta) -> Result<()> {
+    let mut ordered = Vec::with_capacity(schema.columns.len());
+    for c in schema.columns {
+        let k = columns
+            .iter()
+            .position(|(name, _)| *name == c.name)
+            .ok_or_else(|| Error::Internal(format!("{}: column {} was not given", schema.file, c.name)))?;
+        let (_, data) = columns.swap_remove(k);
+        if data.dtype() != c.dtype {
+            return Err(Error::Internal(format!(
+                "{}: column {} given as {:?}, the schema has {:?}",
+                schema.file,
+                c.name,
+                data.dtype(),
+                c.dtype
+            )));
+        }
+        ordered.push(data);
+    }
+    if let Some((name, _)) = columns.first() {
+        return Err(Error::Internal(format!("{}: column {name} is not in the schema (or was given twice)", schema.file)));
+    }
+    write_table(path, schema, ordered, meta)
+}
+
 /// Writes a table atomically. `columns` follow `schema.columns` in order; NaN
 /// or infinite values are refused (a stage never writes NaN).
 pub fn write_table(path: &Path, schema: &TableSchema, columns: Vec<ColumnData>, meta: &ArtifactMeta) -> Result<()> {

@@ -5,7 +5,7 @@ use crate::ablation::Track;
 use crate::config::Config;
 use crate::error::Result;
 use crate::io::schema::{DECELERATION, LIGHTCURVE, THI_SCAN, TRAIL, WAKE};
-use crate::io::{write_table, ArtifactMeta, ColumnData};
+use crate::io::{write_named, ArtifactMeta, ColumnData};
 use std::path::Path;
 
 /// Magnitude written where the meteor is dark.
@@ -278,24 +278,30 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
 pub fn write(run_dir: &Path, cfg: &Config, p: &Products, meta: &ArtifactMeta) -> Result<()> {
     let f = |v: &Vec<f64>| ColumnData::F64(v.clone());
     let lc = &p.lightcurve;
-    write_table(
+    write_named(
         &run_dir.join(LIGHTCURVE.file),
         &LIGHTCURVE,
         vec![
-            f(&lc.time_s),
-            f(&lc.height_m),
-            f(&lc.luminosity_W),
-            f(&lc.abs_mag),
-            ColumnData::Bool(lc.luminosity_W.iter().map(|&l| l > 0.0).collect()),
-            ColumnData::U32(lc.grains_alive.clone()),
+            ("time_s", f(&lc.time_s)),
+            ("height_m", f(&lc.height_m)),
+            ("luminosity_W", f(&lc.luminosity_W)),
+            ("abs_mag", f(&lc.abs_mag)),
+            ("luminous", ColumnData::Bool(lc.luminosity_W.iter().map(|&l| l > 0.0).collect())),
+            ("grains_alive", ColumnData::U32(lc.grains_alive.clone())),
         ],
         meta,
     )?;
-    write_table(&run_dir.join(DECELERATION.file), &DECELERATION, p.deceleration.iter().map(f).collect(), meta)?;
-    write_table(&run_dir.join(THI_SCAN.file), &THI_SCAN, p.thi.iter().map(f).collect(), meta)?;
-    write_table(&run_dir.join(TRAIL.file), &TRAIL, p.trail.iter().map(f).collect(), meta)?;
-    let mut wake: Vec<ColumnData> = p.wake.0.iter().map(f).collect();
-    wake.push(ColumnData::U32(p.wake.1.clone()));
-    write_table(&run_dir.join(WAKE.file), &WAKE, wake, meta)?;
+    // the products' column arrays, named in the order their fields document
+    let named = |names: &[&'static str], cols: &[Vec<f64>]| -> Vec<(&'static str, ColumnData)> {
+        names.iter().copied().zip(cols.iter().map(f)).collect()
+    };
+    let d = &p.deceleration;
+    write_named(&run_dir.join(DECELERATION.file), &DECELERATION, named(&["time_s", "height_m", "lag_m", "height_lag_m"], d), meta)?;
+    write_named(&run_dir.join(THI_SCAN.file), &THI_SCAN, named(&["time_s", "height_m", "intensity_W"], &p.thi), meta)?;
+    let trail = ["reference_height_m", "time_s", "leader_height_m", "distance_behind_m", "intensity_W", "relative_intensity"];
+    write_named(&run_dir.join(TRAIL.file), &TRAIL, named(&trail, &p.trail), meta)?;
+    let mut wake = named(&["time_s", "height_m", "wake_length_m"], &p.wake.0);
+    wake.push(("luminous_grains", ColumnData::U32(p.wake.1.clone())));
+    write_named(&run_dir.join(WAKE.file), &WAKE, wake, meta)?;
     crate::plot::charts::products(run_dir, cfg, p)
 }
