@@ -90,15 +90,18 @@ pub fn run_with(cfg: &Config, run_dir: &Path, opts: RunOptions) -> Result<Summar
     let mut meta = ArtifactMeta::new(STAGE, cfg, SECTIONS, None);
     meta.inputs.insert(AGGREGATE.file.into(), file_hash(&input)?);
     let path = run_dir.join(SEPARATED.file);
-    if opts.resume {
+    // the checkpoint must exist and match before anything is touched
+    let resumed = if opts.resume {
         if cfg.entry.mode == EntryMode::InstantBreakup {
             return Err(crate::Error::Usage("--resume continues a coupled run; entry.mode is \"instant-breakup\"".into()));
         }
-        // the checkpoint must exist and match before anything is touched
         let ckpt = output::checkpoint_path(run_dir);
         let s = output::read_checkpoint(&ckpt)?;
         coupled::check_resumable(&s, cfg, &meta.inputs, &ckpt)?;
-    }
+        Some(s)
+    } else {
+        None
+    };
     // a fresh run clears what it owns; a resumed one keeps its files
     let set = lock.begin_outputs(STAGE, if opts.resume { &[] } else { OUTPUTS })?;
     let summary = match cfg.entry.mode {
@@ -114,7 +117,7 @@ pub fn run_with(cfg: &Config, run_dir: &Path, opts: RunOptions) -> Result<Summar
             }
         }
         EntryMode::Coupled => {
-            let c = output::run_coupled(cfg, run_dir, &grains, &meta, opts)?;
+            let c = output::run_coupled(cfg, run_dir, &grains, &meta, resumed, opts)?;
             Summary {
                 mode: "coupled".into(),
                 grains: c.grains_handed_over,

@@ -90,15 +90,24 @@ pub fn read_checkpoint(path: &Path) -> Result<State> {
 }
 
 /// Runs the coupled stage in `run_dir` and writes its files.
-pub fn run_coupled(cfg: &Config, run_dir: &Path, agg: &Grains, meta: &ArtifactMeta, opts: super::RunOptions) -> Result<CoupledSummary> {
+/// `resumed`: the checkpoint's state, read and checked by the caller
+/// (`check_resumable`), to continue from; `None` starts afresh.
+pub fn run_coupled(
+    cfg: &Config,
+    run_dir: &Path,
+    agg: &Grains,
+    meta: &ArtifactMeta,
+    resumed: Option<State>,
+    opts: super::RunOptions,
+) -> Result<CoupledSummary> {
     let ckpt = checkpoint_path(run_dir);
-    let mut state = if opts.resume {
-        // checked by the caller before anything was touched
-        read_checkpoint(&ckpt)?
-    } else {
-        let mut s = State::start(cfg, agg);
-        s.input_hashes = meta.inputs.clone();
-        s
+    let mut state = match resumed {
+        Some(s) => s,
+        None => {
+            let mut s = State::start(cfg, agg);
+            s.input_hashes = meta.inputs.clone();
+            s
+        }
     };
     let r_mean = agg.radius.iter().sum::<f64>() / agg.radius.len().max(1) as f64;
     let setup = Setup::new(cfg, r_mean)?;
