@@ -66,11 +66,11 @@ pub struct Summary {
     pub coupled: Option<output::CoupledSummary>,
 }
 
-/// Options of a run of the stage.
 /// Set by the stage's Ctrl-C handler: the coupled stage writes a checkpoint
 /// at the next step boundary and stops (exit 130); `--resume` continues.
 pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Options of a run of the stage.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RunOptions {
     /// Continue from the run directory's checkpoint.
