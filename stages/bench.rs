@@ -876,9 +876,9 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
         let t = Instant::now();
         exit_on_error(coupled::run(&setup, &mut s, &mut |_| Ok(()), &mut |_| {}, &mut |_, _| Ok(())));
         let wall = t.elapsed().as_secs_f64();
-        let onset = s.history.iter().find(|r| !r.rigid).map(|r| r.height_m).unwrap_or(f64::NAN);
-        let end = s.history.last().map(|r| r.height_m).unwrap_or(f64::NAN);
-        let tracks = exit_on_error(dustball::ablation::simulate(&c, &s.separated, &air, &|| {}));
+        let onset = s.record.history.iter().find(|r| !r.rigid).map(|r| r.height_m).unwrap_or(f64::NAN);
+        let end = s.record.history.last().map(|r| r.height_m).unwrap_or(f64::NAN);
+        let tracks = exit_on_error(dustball::ablation::simulate(&c, &s.record.separated, &air, &|| {}));
         let lc = dustball::products::lightcurve(&c, &tracks);
         rows.push((
             f,
@@ -888,7 +888,7 @@ fn coupling_bench(cfg: &dustball::Config, run_dir: &std::path::Path, factors: &[
             onset,
             end,
             lc,
-            s.history.last().map(|r| r.rotation_frequency_Hz).unwrap_or(0.0),
+            s.record.history.last().map(|r| r.rotation_frequency_Hz).unwrap_or(0.0),
         ));
     }
     println!("| factor | wall (s) | flow solutions | rescalings | DEM onset height (km) | hand-over height (km) | rotation at hand-over (Hz) | peak (mag) at (km) | max abs. mag. difference from factor {} |", factors[0]);

@@ -311,3 +311,38 @@ fn an_unstable_time_step_is_detected_and_named() {
     let msg = e.to_string();
     assert!(msg.contains("time step 0.0000002 s") && msg.contains("grains 0 and 1"), "{msg}");
 }
+
+#[test]
+fn touching_pairs_are_the_contacts_a_fresh_dem_starts_with() {
+    // the coupled stage lists contacts without building a DEM: the same
+    // list, in the same order, to the bit (unequal grains, some only near)
+    let mut g = small_aggregate(1e-7, 7);
+    for (i, r) in g.radius.iter_mut().enumerate() {
+        *r *= 1.0 + 0.1 * ((i * 37 % 11) as f64 / 11.0);
+    }
+    let expected = Dem::new(law(), g.clone(), 5e-9, 0.1).contacts();
+    let got = dustball::dem::system::touching_pairs(&g);
+    assert!(expected.len() > g.len(), "a bonded aggregate: {} contacts for {} grains", expected.len(), g.len());
+    assert_eq!(got.len(), expected.len());
+    for (a, b) in got.iter().zip(&expected) {
+        assert_eq!((a.0, a.1, a.2.to_bits(), a.3.to_bits()), (b.0, b.1, b.2.to_bits(), b.3.to_bits()));
+    }
+    // apart, no pair touches
+    let mut far = g.clone();
+    for p in far.position.iter_mut() {
+        for x in p.iter_mut() {
+            *x *= 3.0;
+        }
+    }
+    assert!(dustball::dem::system::touching_pairs(&far).is_empty());
+}
+
+#[test]
+fn retain_keeps_the_flagged_grains_in_order_in_every_column() {
+    let g = small_aggregate(1e-7, 3);
+    let keep: Vec<bool> = (0..g.len()).map(|i| i % 3 != 1).collect();
+    let idx: Vec<usize> = (0..g.len()).filter(|&i| keep[i]).collect();
+    let mut r = g.clone();
+    r.retain(&keep);
+    assert_eq!(r, g.permuted(&idx));
+}

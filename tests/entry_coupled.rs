@@ -96,13 +96,13 @@ fn mass_and_energy_close_over_a_run_and_the_aggregate_stays_in_the_domain() {
     assert!(b.max_heat_residual < 1e-5, "per-grain residual {:e}", b.max_heat_residual);
     // every grain was handed over at the end, none before
     let t_end = s.time_s;
-    assert!(s.separated.release_time_s.iter().all(|&t| t == t_end));
-    assert!(s.history.iter().all(|r| r.grains_in_domain as usize == s.separated.len()));
+    assert!(s.record.separated.release_time_s.iter().all(|&t| t == t_end));
+    assert!(s.record.history.iter().all(|r| r.grains_in_domain as usize == s.record.separated.len()));
     // the frame followed the decelerating aggregate: the history's speed fell
-    let (v0, v1) = (s.history[0].speed_m_s, s.history.last().unwrap().speed_m_s);
+    let (v0, v1) = (s.record.history[0].speed_m_s, s.record.history.last().unwrap().speed_m_s);
     assert!(v1 < v0);
     // and the handed-over grains move with it (Earth-fixed speed within 1 mm/s of the frame's)
-    for v in &s.separated.velocity_m_s {
+    for v in &s.record.separated.velocity_m_s {
         let sp = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         assert!((sp - v1).abs() < 1.0, "{sp} vs {v1}");
     }
@@ -115,13 +115,17 @@ fn the_probe_chooses_the_rigid_body_at_low_loads_and_the_dem_at_high_loads() {
     let mut cfg = small_config(5e-8, 200e3);
     cfg.entry.min_height_m = 199.9e3;
     let s = run(&cfg);
-    assert!(s.history.iter().all(|r| r.rigid), "rigid at 200 km");
-    assert!(s.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s);
+    assert!(s.record.history.iter().all(|r| r.rigid), "rigid at 200 km");
+    assert!(s.mechanics.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s);
     let mut cfg = small_config(5e-8, 95e3);
     cfg.entry.max_dem_time_s = Some(2e-5);
     let s = run(&cfg);
     assert_eq!(s.ending, Some(Ending::DemBudget));
-    assert!(!s.history[0].rigid, "DEM at 95 km (creep {} m/s, yielding {})", s.creep_speed_m_s, s.probe_yielding_fraction);
+    assert!(
+        !s.record.history[0].rigid,
+        "DEM at 95 km (creep {} m/s, yielding {})",
+        s.mechanics.creep_speed_m_s, s.mechanics.probe_yielding_fraction
+    );
 }
 
 /// Issue 18's mechanism at 200 km: the DEM started from the rigid state
@@ -135,8 +139,8 @@ fn at_200_km_the_creep_grows_linearly_from_the_rigid_start() {
     cfg.coupling.mechanics = Mechanics::Dem;
     cfg.entry.max_dem_time_s = Some(2e-4);
     let s = run(&cfg);
-    let t0 = s.history[0].time_s - 5e-6;
-    let at = |t: f64| s.history.iter().min_by(|a, b| (a.time_s - t0 - t).abs().total_cmp(&(b.time_s - t0 - t).abs())).unwrap();
+    let t0 = s.record.history[0].time_s - 5e-6;
+    let at = |t: f64| s.record.history.iter().min_by(|a, b| (a.time_s - t0 - t).abs().total_cmp(&(b.time_s - t0 - t).abs())).unwrap();
     let (c10, c100, c200) = (at(10e-6).creep_speed_m_s, at(100e-6).creep_speed_m_s, at(200e-6).creep_speed_m_s);
     eprintln!(
         "creep at 10, 100, 200 µs: {c10:e}, {c100:e}, {c200:e} m/s; yielding {} → {}",
@@ -172,15 +176,15 @@ fn a_grain_leaving_the_domain_is_handed_over_once() {
     let setup = Setup::new(&cfg, 30e-6).unwrap();
     let mut s = State::from_grains(&cfg, &id, &x, &r, &m);
     coupled::run(&setup, &mut s, &mut |_| Ok(()), &mut |_| {}, &mut |_, _| Ok(())).unwrap();
-    let k = s.separated.grain_id.iter().position(|&g| g == *id.last().unwrap()).expect("handed over");
-    let t_loose = s.separated.release_time_s[k];
+    let k = s.record.separated.grain_id.iter().position(|&g| g == *id.last().unwrap()).expect("handed over");
+    let t_loose = s.record.separated.release_time_s[k];
     assert!(t_loose < s.time_s, "left before the end: {t_loose} < {}", s.time_s);
-    let counts: Vec<u32> = s.history.iter().map(|h| h.grains_in_domain).collect();
+    let counts: Vec<u32> = s.record.history.iter().map(|h| h.grains_in_domain).collect();
     assert!(counts.windows(2).all(|w| w[1] <= w[0]));
     assert_eq!(counts[0] as usize, id.len());
     assert_eq!(*counts.last().unwrap() as usize, id.len() - 1);
     // Earth-fixed: the grain's speed is the meteoroid's, within its drift
-    let v = s.separated.velocity_m_s[k];
+    let v = s.record.separated.velocity_m_s[k];
     let sp = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
     assert!((sp - cfg.trajectory.initial_speed_m_s).abs() < 50.0, "{sp}");
 }
@@ -202,7 +206,8 @@ fn the_heat_step_splitting_does_not_change_the_result() {
         cfg.coupling.temperature_change = 10.0;
         cfg.coupling.rotation_angle_deg = 1e9;
         let s = run(&cfg);
-        let mut t: Vec<(u32, f64)> = s.separated.grain_id.iter().cloned().zip(s.separated.temperature_K.iter().cloned()).collect();
+        let mut t: Vec<(u32, f64)> =
+            s.record.separated.grain_id.iter().cloned().zip(s.record.separated.temperature_K.iter().cloned()).collect();
         t.sort_by_key(|p| p.0);
         (t, s.time_s)
     };

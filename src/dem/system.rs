@@ -32,7 +32,7 @@ type V3 = [f64; 3];
 
 /// Grain state, structure of arrays. A grain with `inv_mass` 0 does not move,
 /// one with `inv_inertia` 0 does not turn (for tests and fixtures).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Grains {
     pub position: Vec<V3>,
     pub velocity: Vec<V3>,
@@ -87,6 +87,25 @@ impl Grains {
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
+    /// Sets grain i's mass (an ablating grain), with its inverse mass and
+    /// the inverse inertia of a solid sphere of its (contact) radius.
+    pub fn set_mass(&mut self, i: usize, m: f64) {
+        self.mass[i] = m;
+        self.inv_mass[i] = 1.0 / m;
+        self.inv_inertia[i] = 1.0 / (0.4 * m * self.radius[i] * self.radius[i]);
+    }
+    /// Keeps the grains with `keep[i]`, in order (one pass per column).
+    pub fn retain(&mut self, keep: &[bool]) {
+        retain_by(&mut self.position, keep);
+        retain_by(&mut self.velocity, keep);
+        retain_by(&mut self.angular_velocity, keep);
+        retain_by(&mut self.radius, keep);
+        retain_by(&mut self.mass, keep);
+        retain_by(&mut self.inv_mass, keep);
+        retain_by(&mut self.inv_inertia, keep);
+        retain_by(&mut self.external_force, keep);
+        retain_by(&mut self.external_torque, keep);
+    }
     pub fn momentum(&self) -> V3 {
         let mut p = [0.0; 3];
         for i in 0..self.len() {
@@ -120,6 +139,56 @@ impl Grains {
             })
             .sum()
     }
+}
+
+/// Keeps the elements `i` of `v` with `keep[i]`, in order; an empty `v`
+/// stays empty (a column not filled yet).
+pub fn retain_by<T>(v: &mut Vec<T>, keep: &[bool]) {
+    if v.is_empty() {
+        return;
+    }
+    let mut k = keep.iter();
+    v.retain(|_| *k.next().expect("one flag per element"));
+}
+
+/// The touching pairs of grains at rest: (i, j, overlap δ, reduced radius)
+/// for every pair closer than the sum of the radii, sorted by (i, j) — the
+/// contacts a fresh [`Dem`] starts with (its bonds), without building one.
+pub fn touching_pairs(g: &Grains) -> Vec<(u32, u32, f64, f64)> {
+    let n = g.len();
+    let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
+    if n == 0 || r_max <= 0.0 {
+        return vec![];
+    }
+    let reach = 2.0 * r_max;
+    let key = |p: &V3| ((p[0] / reach).floor() as i64, (p[1] / reach).floor() as i64, (p[2] / reach).floor() as i64);
+    let mut cells: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+    for (i, p) in g.position.iter().enumerate() {
+        cells.entry(key(p)).or_default().push(i as u32);
+    }
+    let mut pairs = vec![];
+    for i in 0..n {
+        let (cx, cy, cz) = key(&g.position[i]);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    for &j in cells.get(&(cx + dx, cy + dy, cz + dz)).map(|v| v.as_slice()).unwrap_or(&[]) {
+                        let ju = j as usize;
+                        if ju <= i {
+                            continue;
+                        }
+                        let r_sum = g.radius[i] + g.radius[ju];
+                        let dd = d2(&g.position[i], &g.position[ju]);
+                        if dd < r_sum.powi(2) {
+                            pairs.push((i as u32, j, (r_sum - dd.sqrt()).max(0.0), PairConstants::new(g.radius[i], g.radius[ju]).r_red));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    pairs.sort_by_key(|p| (p.0, p.1));
+    pairs
 }
 
 /// Bond and collision bookkeeping (Sects. 4.3.1, 4.3.4).

@@ -49,6 +49,12 @@ pub struct CoupledSummary {
     pub wall_dem_s: f64,
     pub wall_rigid_s: f64,
     pub wall_heat_s: f64,
+    /// The per-grain loads of the transient steps.
+    pub wall_loads_s: f64,
+    /// Frame, history, renewal checks, re-bases, hand-overs, contact lists.
+    pub wall_bookkeeping_s: f64,
+    /// Snapshots and checkpoints.
+    pub wall_output_s: f64,
     pub resumed: bool,
     pub history_file: String,
 }
@@ -67,7 +73,7 @@ pub fn write_checkpoint(path: &Path, s: &State, vf_changed: bool) -> Result<()> 
     if vf_changed {
         let vp = view_factor_path(path);
         write_atomic(&vp, |f| {
-            bincode::serialize_into(std::io::BufWriter::new(f), &(s.vf_version, &s.vf))
+            bincode::serialize_into(std::io::BufWriter::new(f), &(s.radiation.version, &s.radiation.view_factors))
                 .map_err(|e| Error::io(&vp, format!("checkpoint: {e}")))
         })?;
     }
@@ -82,10 +88,10 @@ pub fn read_checkpoint(path: &Path) -> Result<State> {
     let f = std::fs::File::open(&vp).map_err(|e| Error::input(&vp, format!("cannot open the checkpoint's view factors: {e}")))?;
     let (count, vf): (u64, Option<crate::radiation::ViewFactors>) =
         bincode::deserialize_from(std::io::BufReader::new(f)).map_err(|e| Error::input(&vp, format!("not readable view factors: {e}")))?;
-    if count != s.vf_version {
-        return Err(Error::input(&vp, format!("view factors of version {count}, the checkpoint needs version {}", s.vf_version)));
+    if count != s.radiation.version {
+        return Err(Error::input(&vp, format!("view factors of version {count}, the checkpoint needs version {}", s.radiation.version)));
     }
-    s.vf = vf;
+    s.radiation.view_factors = vf;
     Ok(s)
 }
 
@@ -122,14 +128,14 @@ pub fn run_coupled(
     let mut final_snapshot: Option<(Vec<[f64; 3]>, Vec<f64>, Vec<f64>, Vec<u32>)> = None;
     {
         let hist = run_dir.join(ENTRY_HISTORY.file);
-        let mut vf_written = if opts.resume { state.vf_version } else { u64::MAX };
+        let mut vf_written = if opts.resume { state.radiation.version } else { u64::MAX };
         let mut on_boundary = |s: &State| -> Result<()> {
             let interrupted = super::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst);
             if s.ending.is_none() && (interrupted || last_ckpt.elapsed().as_secs_f64() >= interval) {
-                write_checkpoint(&ckpt, s, vf_written != s.vf_version)?;
-                vf_written = s.vf_version;
+                write_checkpoint(&ckpt, s, vf_written != s.radiation.version)?;
+                vf_written = s.radiation.version;
                 // the history so far, readable while a long run goes on
-                write_history(&hist, &s.history, meta)?;
+                write_history(&hist, &s.record.history, meta)?;
                 last_ckpt = Instant::now();
             }
             if interrupted {
@@ -153,8 +159,8 @@ pub fn run_coupled(
             ));
         };
         let mut on_snapshot = |s: &State, labels: &[u32]| -> Result<()> {
-            write_snapshot(&snap_dir.join(format!("snapshot_{:06}.parquet", s.snapshots)), s, labels, meta)?;
-            final_snapshot = Some((s.position.clone(), s.radius.clone(), s.temperature.clone(), labels.to_vec()));
+            write_snapshot(&snap_dir.join(format!("snapshot_{:06}.parquet", s.record.snapshots)), s, labels, meta)?;
+            final_snapshot = Some((s.grains.position().to_vec(), s.grains.radius.clone(), s.grains.temperature.clone(), labels.to_vec()));
             Ok(())
         };
         coupled::run(&setup, &mut state, &mut on_boundary, &mut on_step, &mut on_snapshot)?;
@@ -163,8 +169,8 @@ pub fn run_coupled(
     // outputs
     let mut m = meta.clone();
     m.extra.insert("ending".into(), state.ending.map(|e| e.name()).unwrap_or("none").into());
-    write_separated(&run_dir.join(SEPARATED.file), &state.separated, &m)?;
-    write_history(&run_dir.join(ENTRY_HISTORY.file), &state.history, &m)?;
+    write_separated(&run_dir.join(SEPARATED.file), &state.record.separated, &m)?;
+    write_history(&run_dir.join(ENTRY_HISTORY.file), &state.record.history, &m)?;
     plots(run_dir, cfg, &state, final_snapshot.as_ref())?;
     let _ = std::fs::remove_file(&ckpt);
     let _ = std::fs::remove_file(view_factor_path(&ckpt));
@@ -177,24 +183,24 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
     // everything left the domain at the end: the heat content left with the grains
     let heat_err = (b.heat_carried_away_J - b.initial_heat_content_J - heat_in)
         / (b.convective_J.abs() + b.radiative_J.abs() + b.ablation_J.abs()).max(1e-300);
-    let last = s.history.last();
+    let last = s.record.history.last();
     CoupledSummary {
         ending: s.ending.map(|e| e.name()).unwrap_or("none").into(),
-        grains_handed_over: s.separated.len(),
-        last_release_time_s: s.separated.release_time_s.iter().cloned().fold(0.0, f64::max),
+        grains_handed_over: s.record.separated.len(),
+        last_release_time_s: s.record.separated.release_time_s.iter().cloned().fold(0.0, f64::max),
         final_height_m: last.map(|r| r.height_m).unwrap_or(f64::NAN),
         simulated_time_s: s.time_s,
         dem_time_s: s.dem_time_s,
-        transient_steps: s.history.len(),
-        rigid_steps: s.history.iter().filter(|r| r.rigid).count(),
+        transient_steps: s.record.history.len(),
+        rigid_steps: s.record.history.iter().filter(|r| r.rigid).count(),
         flow_solutions: s.counts.flow_solutions,
         flow_rescalings: s.counts.rescalings,
         view_factor_solutions: s.counts.view_factor_solutions,
         rigid_probes: s.counts.probes,
-        last_probe_creep_speed_m_s: s.creep_speed_m_s,
-        last_probe_yielding_fraction: s.probe_yielding_fraction,
+        last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
+        last_probe_yielding_fraction: s.mechanics.probe_yielding_fraction,
         bonds_broken: s.counts.bonds_broken,
-        snapshots: s.snapshots,
+        snapshots: s.record.snapshots,
         initial_mass_kg: b.initial_mass_kg,
         mass_handed_over_kg: b.mass_handed_over_kg,
         mass_ablated_kg: b.mass_ablated_kg,
@@ -207,6 +213,9 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         wall_dem_s: s.wall.dem_s,
         wall_rigid_s: s.wall.rigid_s,
         wall_heat_s: s.wall.heat_s,
+        wall_loads_s: s.wall.loads_s,
+        wall_bookkeeping_s: s.wall.bookkeeping_s,
+        wall_output_s: s.wall.output_s,
         resumed,
         history_file: run_dir.join(ENTRY_HISTORY.file).display().to_string(),
     }
@@ -252,6 +261,9 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             ("wall_dem_s", f(&|r| r.wall.dem_s)),
             ("wall_rigid_s", f(&|r| r.wall.rigid_s)),
             ("wall_heat_s", f(&|r| r.wall.heat_s)),
+            ("wall_loads_s", f(&|r| r.wall.loads_s)),
+            ("wall_bookkeeping_s", f(&|r| r.wall.bookkeeping_s)),
+            ("wall_output_s", f(&|r| r.wall.output_s)),
             ("wall_total_s", f(&|r| r.wall.total_s)),
         ],
         meta,
@@ -261,26 +273,26 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
 fn write_snapshot(path: &Path, s: &State, labels: &[u32], meta: &ArtifactMeta) -> Result<()> {
     let n = s.len();
     let c = |v: &[[f64; 3]], k: usize| ColumnData::F64(v.iter().map(|p| p[k]).collect());
-    let h = s.history.last().map(|r| r.height_m).unwrap_or(f64::NAN);
+    let h = s.record.history.last().map(|r| r.height_m).unwrap_or(f64::NAN);
     write_named(
         path,
         &SNAPSHOT,
         vec![
-            ("grain_id", ColumnData::U32(s.id.clone())),
+            ("grain_id", ColumnData::U32(s.grains.id.clone())),
             ("time_s", ColumnData::F64(vec![s.time_s; n])),
             ("height_m", ColumnData::F64(vec![h; n])),
-            ("x_m", c(&s.position, 0)),
-            ("y_m", c(&s.position, 1)),
-            ("z_m", c(&s.position, 2)),
-            ("vx_m_s", c(&s.velocity, 0)),
-            ("vy_m_s", c(&s.velocity, 1)),
-            ("vz_m_s", c(&s.velocity, 2)),
-            ("wx_rad_s", c(&s.angular_velocity, 0)),
-            ("wy_rad_s", c(&s.angular_velocity, 1)),
-            ("wz_rad_s", c(&s.angular_velocity, 2)),
-            ("temperature_K", ColumnData::F64(s.temperature.clone())),
-            ("mass_kg", ColumnData::F64(s.mass.clone())),
-            ("radius_m", ColumnData::F64(s.radius.clone())),
+            ("x_m", c(&s.grains.body.position, 0)),
+            ("y_m", c(&s.grains.body.position, 1)),
+            ("z_m", c(&s.grains.body.position, 2)),
+            ("vx_m_s", c(&s.grains.body.velocity, 0)),
+            ("vy_m_s", c(&s.grains.body.velocity, 1)),
+            ("vz_m_s", c(&s.grains.body.velocity, 2)),
+            ("wx_rad_s", c(&s.grains.body.angular_velocity, 0)),
+            ("wy_rad_s", c(&s.grains.body.angular_velocity, 1)),
+            ("wz_rad_s", c(&s.grains.body.angular_velocity, 2)),
+            ("temperature_K", ColumnData::F64(s.grains.temperature.clone())),
+            ("mass_kg", ColumnData::F64(s.grains.body.mass.clone())),
+            ("radius_m", ColumnData::F64(s.grains.radius.clone())),
             ("fragment_id", ColumnData::U32(labels.to_vec())),
         ],
         meta,
@@ -294,7 +306,7 @@ fn plots(run_dir: &Path, cfg: &Config, s: &State, last: Option<&Snapshot>) -> Re
     let km = |r: &HistoryRow| r.height_m / 1e3;
     let series = |name: &str, g: &dyn Fn(&HistoryRow) -> f64, k: usize| Series {
         name: name.into(),
-        points: s.history.iter().map(|r| (km(r), g(r))).collect(),
+        points: s.record.history.iter().map(|r| (km(r), g(r))).collect(),
         color: PALETTE[k],
         dots: false,
     };
@@ -480,6 +492,8 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
     let (sol, resc, vfs) = (u("flow_solutions"), u("flow_rescalings"), u("view_factor_solutions"));
     let (wf, wv, wd, wr, wh, wt) =
         (f("wall_flow_s"), f("wall_view_factors_s"), f("wall_dem_s"), f("wall_rigid_s"), f("wall_heat_s"), f("wall_total_s"));
+    // columns added since (a history of an older version lacks them)
+    let opt = |c: &str, i: usize| if t.has(c) { t.f64(c)[i] } else { f64::NAN };
     Ok((0..t.rows)
         .map(|i| HistoryRow {
             time_s: time[i],
@@ -514,6 +528,9 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
                 dem_s: wd[i],
                 rigid_s: wr[i],
                 heat_s: wh[i],
+                loads_s: opt("wall_loads_s", i),
+                bookkeeping_s: opt("wall_bookkeeping_s", i),
+                output_s: opt("wall_output_s", i),
                 total_s: wt[i],
             },
         })
@@ -539,7 +556,7 @@ pub fn plots_only(cfg: &Config, run_dir: &Path) -> Result<usize> {
         None => None,
     };
     let mut s = State::from_grains(cfg, &[], &[], &[], &[]);
-    s.history = history;
+    s.record.history = history;
     plots(run_dir, cfg, &s, last.as_ref())?;
-    Ok(s.history.len())
+    Ok(s.record.history.len())
 }

@@ -30,8 +30,9 @@ use std::f64::consts::PI;
 /// Mass of an N2 molecule (kg).
 pub const N2_MOLECULAR_MASS_KG: f64 = 28.0134 * ATOMIC_MASS_UNIT;
 
-/// The undisturbed gas: a Maxwellian drifting along +x.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The undisturbed gas: a Maxwellian drifting along +x. (`Default`: all
+/// zero, "no free stream yet".)
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FreeStream {
     pub speed_m_s: f64,
     pub number_density_m3: f64,

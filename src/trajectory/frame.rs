@@ -18,7 +18,7 @@ use crate::geometry::vec3::{mat_t_vec, mat_vec, M3, V3};
 
 /// The following frame: Earth-fixed origin, velocity and acceleration; axes
 /// rows are the frame's x, y, z in Earth-fixed components.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FollowingFrame {
     pub origin_m: V3,
     pub velocity_m_s: V3,

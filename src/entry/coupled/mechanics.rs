@@ -1,0 +1,256 @@
+//! What moves the grains during a transient — one rigid body or the DEM,
+//! behind the [`Mechanics`] trait — and the policy of `coupling.mechanics`
+//! that chooses between them at each boundary ([`MechanicsPolicy`]: always
+//! rigid, always DEM, or `"auto"`'s DEM probe).
+
+use super::measure::creep_speed;
+use super::state::{Counts, State};
+use super::timer::Stage;
+use super::Setup;
+use crate::config::Mechanics as Choice;
+use crate::dem::rigid::RigidBody;
+use crate::dem::system::{touching_pairs, Counters, Dem, Grains as DemGrains};
+use crate::error::Result;
+use crate::geometry::vec3::{mat_t_vec, V3};
+
+/// A contact: (i, j, overlap δ in m, reduced radius in m).
+pub type Contact = (u32, u32, f64, f64);
+
+/// What moves the grains during a transient. It works on the canonical grain
+/// set's mechanical columns in place.
+pub trait Mechanics {
+    /// The aggregate flies as one rigid body.
+    fn rigid(&self) -> bool;
+    /// The timer stage its steps count under.
+    fn stage(&self) -> Stage;
+    /// One transient step of length `dt` under the per-grain `loads` (N).
+    fn step(&mut self, grains: &mut DemGrains, loads: Vec<V3>, dt: f64) -> Result<()>;
+    /// The contacts now.
+    fn contacts(&self) -> &[Contact];
+    /// The run's counters after a step, from those at the transient's start.
+    fn count(&self, counts: &mut Counts, at_start: &Counts);
+    /// Angular velocity (s⁻¹) and creep speed (m/s) of the grains `idx`
+    /// (the largest fragment).
+    fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64);
+    /// The DEM's counters now and before its last step (`None` for a rigid body).
+    fn dem_counters(&self) -> Option<(Counters, Counters)>;
+}
+
+/// The aggregate as one rigid body (`dem::rigid`): its contacts do not change.
+pub struct RigidMotion {
+    body: RigidBody,
+    contacts: Vec<Contact>,
+}
+
+impl RigidMotion {
+    pub fn new(grains: &DemGrains) -> Self {
+        RigidMotion { body: RigidBody::from_grains(grains), contacts: touching_pairs(grains) }
+    }
+}
+
+impl Mechanics for RigidMotion {
+    fn rigid(&self) -> bool {
+        true
+    }
+    fn stage(&self) -> Stage {
+        Stage::Rigid
+    }
+    fn step(&mut self, grains: &mut DemGrains, loads: Vec<V3>, dt: f64) -> Result<()> {
+        let (f, tq) = self.body.loads(&loads);
+        self.body.step(f, tq, dt);
+        self.body.write_grains(grains);
+        Ok(())
+    }
+    fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+    fn count(&self, counts: &mut Counts, _at_start: &Counts) {
+        counts.bonds = self.contacts.len() as u64;
+        counts.yielding = 0;
+    }
+    fn fragment_motion(&self, _grains: &DemGrains, _idx: &[usize]) -> (V3, f64) {
+        (self.body.angular_velocity(), 0.0)
+    }
+    fn dem_counters(&self) -> Option<(Counters, Counters)> {
+        None
+    }
+}
+
+/// Every grain in the DEM (`dem::system`), `coupling.dem_steps_per_transient_step`
+/// DEM steps per transient step. The DEM borrows the grain set's columns for
+/// each of its steps (swapped in and out: no copies).
+pub struct DemMotion {
+    dem: Dem,
+    steps: u64,
+    contacts: Vec<Contact>,
+    start: Counters,
+    previous: Counters,
+}
+
+impl DemMotion {
+    /// A DEM from the grains as they are (contacts present are bonds).
+    pub fn new(setup: &Setup, grains: &mut DemGrains) -> Self {
+        let cfg = &setup.cfg;
+        let mut dem = Dem::new(setup.law, std::mem::take(grains), cfg.dem.time_step_s, setup.sticking_speed_m_s);
+        let contacts = dem.contacts();
+        std::mem::swap(&mut dem.grains, grains);
+        let c = dem.counters;
+        DemMotion { dem, steps: cfg.coupling.dem_steps_per_transient_step, contacts, start: c, previous: c }
+    }
+}
+
+impl Mechanics for DemMotion {
+    fn rigid(&self) -> bool {
+        false
+    }
+    fn stage(&self) -> Stage {
+        Stage::Dem
+    }
+    fn step(&mut self, grains: &mut DemGrains, loads: Vec<V3>, _dt: f64) -> Result<()> {
+        grains.external_force = loads;
+        std::mem::swap(&mut self.dem.grains, grains);
+        self.previous = self.dem.counters;
+        let r = self.dem.run(self.steps);
+        if r.is_ok() {
+            self.contacts = self.dem.contacts();
+        }
+        std::mem::swap(&mut self.dem.grains, grains);
+        r
+    }
+    fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+    fn count(&self, counts: &mut Counts, at_start: &Counts) {
+        let (c, c0) = (self.dem.counters, self.start);
+        counts.bonds = c.bonds;
+        counts.bonds_formed = at_start.bonds_formed + c.bonds_formed - c0.bonds_formed;
+        counts.bonds_broken = at_start.bonds_broken + c.bonds_broken - c0.bonds_broken;
+        counts.supercritical = at_start.supercritical + c.supercritical_collisions - c0.supercritical_collisions;
+        counts.yielding = c.yielding_contacts;
+    }
+    fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {
+        let sub = grains.permuted(idx);
+        let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
+        (rot, creep_speed(&sub))
+    }
+    fn dem_counters(&self) -> Option<(Counters, Counters)> {
+        Some((self.dem.counters, self.previous))
+    }
+}
+
+/// The mechanics of the next transient, for the state at a boundary.
+pub fn begin(setup: &Setup, state: &mut State) -> Box<dyn Mechanics> {
+    // the loads are set at each step
+    state.grains.body.external_force.fill([0.0; 3]);
+    if state.mechanics.rigid {
+        Box::new(RigidMotion::new(&state.grains.body))
+    } else {
+        Box::new(DemMotion::new(setup, &mut state.grains.body))
+    }
+}
+
+/// How `coupling.mechanics` chooses the mechanics.
+pub trait MechanicsPolicy {
+    /// At a boundary: does the next transient fly as a rigid body?
+    /// `one_piece`: the grains form one fragment.
+    fn rigid_next(&self, setup: &Setup, state: &mut State, one_piece: bool) -> Result<bool>;
+    /// After a DEM step: has the DEM settled, so that the next boundary may
+    /// hand back to the rigid body?
+    fn settled(&self, setup: &Setup, mech: &dyn Mechanics, grains: &DemGrains, fragments: usize) -> bool;
+}
+
+/// `"rigid"` or `"dem"`: always the same.
+pub struct Always {
+    pub rigid: bool,
+}
+
+impl MechanicsPolicy for Always {
+    fn rigid_next(&self, _setup: &Setup, _state: &mut State, _one_piece: bool) -> Result<bool> {
+        Ok(self.rigid)
+    }
+    fn settled(&self, _setup: &Setup, _mech: &dyn Mechanics, _grains: &DemGrains, _fragments: usize) -> bool {
+        false
+    }
+}
+
+/// `"auto"`: the rigid body while a DEM probe finds the aggregate holding; the
+/// DEM hands back once its creep has died down.
+pub struct Probe;
+
+impl MechanicsPolicy for Probe {
+    fn rigid_next(&self, setup: &Setup, state: &mut State, one_piece: bool) -> Result<bool> {
+        if !one_piece {
+            return Ok(false);
+        }
+        // a rigid rotation changes no contact: probe on entering, and then at the interval
+        let due = !state.mechanics.rigid || state.time_s - state.mechanics.last_probe_s >= setup.cfg.coupling.rigid_max_interval_s;
+        if due {
+            probe(setup, state)
+        } else {
+            Ok(state.mechanics.rigid)
+        }
+    }
+    fn settled(&self, setup: &Setup, mech: &dyn Mechanics, grains: &DemGrains, fragments: usize) -> bool {
+        let Some((now, before)) = mech.dem_counters() else { return false };
+        let k = &setup.cfg.coupling;
+        fragments == 1
+            && now.bonds_formed == before.bonds_formed
+            && now.bonds_broken == before.bonds_broken
+            && now.yielding_contacts as f64 <= k.rigid_max_yielding_fraction * now.bonds.max(1) as f64
+            && creep_speed(grains) < k.rigid_creep_speed_m_s
+    }
+}
+
+/// The policy of `coupling.mechanics`.
+pub fn policy(choice: Choice) -> Box<dyn MechanicsPolicy> {
+    match choice {
+        Choice::Rigid => Box::new(Always { rigid: true }),
+        Choice::Dem => Box::new(Always { rigid: false }),
+        Choice::Auto => Box::new(Probe),
+    }
+}
+
+/// The DEM probe: `coupling.rigid_probe_steps` DEM steps from the rigid
+/// motion under the current loads. The aggregate may fly as a rigid body if
+/// no more than `coupling.rigid_max_yielding_fraction` of the contacts are at
+/// a friction cap at the end, no bond formed or broke, and the rms grain speed
+/// relative to the rigid motion at the end is below
+/// `coupling.rigid_creep_speed_m_s`. The grains are not changed; the probe's
+/// measurements go to `state.mechanics`.
+pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
+    let cfg = &setup.cfg;
+    let mut g = state.grains.body.clone();
+    // start from the rigid motion
+    let rb = RigidBody::from_grains(&g);
+    rb.write_grains(&mut g);
+    let kf = state.flow.load_factors().0;
+    let mut f_tot = [0.0; 3];
+    let m: f64 = state.grains.mass().iter().sum();
+    for f in &state.flow.force_N {
+        for k in 0..3 {
+            f_tot[k] += kf * f[k];
+        }
+    }
+    let mut fr = state.frame;
+    let (_, g_earth) = setup.earth.height_and_gravity(&fr.origin_m);
+    fr.set_acceleration(mat_t_vec(&fr.axes, f_tot), m, g_earth);
+    for i in 0..g.len() {
+        let fict = fr.fictitious_force(g.mass[i], g_earth);
+        let f = state.flow.force_N[i];
+        g.external_force[i] = [kf * f[0] + fict[0], kf * f[1] + fict[1], kf * f[2] + fict[2]];
+    }
+    let mut dem = Dem::new(setup.law, g, cfg.dem.time_step_s, setup.sticking_speed_m_s);
+    let c0 = dem.counters;
+    dem.run(cfg.coupling.rigid_probe_steps)?;
+    let c = dem.counters;
+    let creep = creep_speed(&dem.grains);
+    let ms = &mut state.mechanics;
+    state.counts.probes += 1;
+    ms.last_probe_s = state.time_s;
+    ms.creep_speed_m_s = creep;
+    ms.probe_yielding_fraction = c.yielding_contacts as f64 / c.bonds.max(1) as f64;
+    Ok(c.bonds_formed == c0.bonds_formed
+        && c.bonds_broken == c0.bonds_broken
+        && ms.probe_yielding_fraction <= cfg.coupling.rigid_max_yielding_fraction
+        && creep < cfg.coupling.rigid_creep_speed_m_s)
+}
