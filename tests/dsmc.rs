@@ -400,3 +400,31 @@ fn dsmc_gives_the_same_bits_for_any_thread_count() {
     assert_eq!(a.force_err_N, b.force_err_N);
     assert_eq!(a.hits, b.hits);
 }
+
+/// The "auto" model is a composite: it returns, to the bit, what the solver
+/// its Knudsen number chooses returns (no config copied, no recursion).
+#[test]
+fn the_auto_model_returns_the_chosen_solvers_loads() {
+    use dustball::config::FlowSolver;
+    use dustball::flow::{model, solve, FreeStream};
+    use dustball::geometry::grid::SphereGrid;
+    let sp = Vhs::n2();
+    let mut cfg = dustball::config::Config::default().flow;
+    cfg.molecules = 20_000;
+    cfg.dsmc_molecules_in_domain = 2_000;
+    cfg.dsmc_max_cells_per_axis = 8;
+    cfg.dsmc_sample_flow_times = 1.0;
+    cfg.dsmc_transient_flow_times = 0.5;
+    let grid = SphereGrid::new(&[[0.0; 3], [2e-3, 0.0, 0.0]], &[1e-3, 1e-3]);
+    let walls = [300.0, 300.0];
+    for (kn, expected) in [(300.0, FlowSolver::FreeMolecular), (3.0, FlowSolver::Dsmc)] {
+        let fs = FreeStream::n2(20e3, sp.mean_free_path(1.0, 200.0) / (kn * 4e-3), 200.0);
+        let auto = solve(&dustball::config::Flow { solver: FlowSolver::Auto, ..cfg.clone() }, &grid, &walls, &fs).unwrap();
+        let direct = model(&dustball::config::Flow { solver: expected, ..cfg.clone() }).solve(&grid, &walls, &fs).unwrap();
+        assert_eq!(auto.solver, expected, "Kn {kn}");
+        assert_eq!(auto.force_N, direct.force_N, "Kn {kn}");
+        assert_eq!(auto.heat_W, direct.heat_W, "Kn {kn}");
+        assert!(auto.force_N[0][0] > 0.0);
+    }
+    assert_eq!(model(&dustball::config::Flow { solver: FlowSolver::Auto, ..cfg }).name(), "auto");
+}

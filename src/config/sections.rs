@@ -193,9 +193,10 @@ impl Default for Trajectory {
 #[serde(default, deny_unknown_fields)]
 pub struct Flow {
     /// The flow model: "free-molecular" (collisionless test-particle Monte Carlo,
-    /// the exact free-molecular limit) or "shadowed-free-stream" (Eqs. 30–31 per
-    /// grain times its unshadowed cross-section, the cheap model). Default
-    /// "free-molecular".
+    /// the exact free-molecular limit), "shadowed-free-stream" (Eqs. 30–31 per
+    /// grain times its unshadowed cross-section, the cheap model), "dsmc"
+    /// (gas collisions included, the `dsmc_*` keys) or "auto" (DSMC below
+    /// `auto_knudsen_threshold`, free-molecular above). Default "free-molecular".
     pub solver: FlowSolver,
     /// Γ, drag coefficient of a free grain, Eq. 30 (–). Default 1, Sect. 5.
     pub drag_coefficient: f64,

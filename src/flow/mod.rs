@@ -2,12 +2,17 @@
 //! aerodynamic force and convective heat per grain, for a free stream along +x
 //! (the moving frame of Sect. 3.4.2).
 //!
-//! Models, chosen by `flow.solver`:
+//! Models, behind the [`FlowModel`] trait and chosen by `flow.solver`
+//! ([`model`]):
 //! - `free-molecular`: collisionless test-particle Monte Carlo
 //!   ([`free_molecular`]) — the exact free-molecular limit, with multiple
 //!   diffuse reflections inside the porous aggregate;
 //! - `shadowed-free-stream`: Eqs. 30–31 per grain times its unshadowed
-//!   cross-section fraction ([`shadowed`]) — the cheap model.
+//!   cross-section fraction ([`shadowed`]) — the cheap model;
+//! - `dsmc`: direct simulation Monte Carlo with VHS N2 ([`dsmc`]) — gas
+//!   collisions included, for the transition regime;
+//! - `auto`: DSMC below `flow.auto_knudsen_threshold`, the collisionless
+//!   solver above ([`Auto`], a composite of the two).
 //!
 //! The gas is N2 (Sect. 3.1.2). Taken from the atmosphere, its number density
 //! is ρ_a / m_N2, so that the mass, momentum and energy fluxes — what the loads
@@ -237,8 +242,82 @@ pub fn from_batch_tallies(
     Ok(sol)
 }
 
-/// Solves the flow with the model of `flow.solver`.
-pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+/// A stationary flow model: per-grain loads for a set of grains at given
+/// wall temperatures in a free stream along +x. One signature for every
+/// model; `flow.solver` picks one ([`model`]).
+pub trait FlowModel: Send + Sync {
+    /// The model's name, as `flow.solver` spells it.
+    fn name(&self) -> &'static str;
+    fn solve(&self, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution>;
+}
+
+impl FlowModel for free_molecular::FreeMolecular {
+    fn name(&self) -> &'static str {
+        config::FlowSolver::FreeMolecular.name()
+    }
+    fn solve(&self, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+        free_molecular::FreeMolecular::solve(self, grid, wall_temperature_K, fs)
+    }
+}
+
+impl FlowModel for shadowed::ShadowedFreeStream {
+    fn name(&self) -> &'static str {
+        config::FlowSolver::ShadowedFreeStream.name()
+    }
+    /// (Eqs. 30–31 do not depend on the wall temperature.)
+    fn solve(&self, grid: &SphereGrid, _wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+        Ok(shadowed::ShadowedFreeStream::solve(self, grid, fs))
+    }
+}
+
+impl FlowModel for dsmc::Dsmc {
+    fn name(&self) -> &'static str {
+        config::FlowSolver::Dsmc.name()
+    }
+    /// The loads (the DSMC's own statistics: [`dsmc::Dsmc::solve`]).
+    fn solve(&self, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+        Ok(dsmc::Dsmc::solve(self, grid, wall_temperature_K, fs)?.0)
+    }
+}
+
+/// `flow.solver = "auto"`: a composite of the two solvers, DSMC below
+/// `flow.auto_knudsen_threshold`, the collisionless one above
+/// ([`choose_solver`]).
+pub struct Auto {
+    pub knudsen_threshold: f64,
+    pub free_molecular: free_molecular::FreeMolecular,
+    pub dsmc: dsmc::Dsmc,
+}
+
+impl FlowModel for Auto {
+    fn name(&self) -> &'static str {
+        config::FlowSolver::Auto.name()
+    }
+    fn solve(&self, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+        match choose(self.knudsen_threshold, grid, fs).solver {
+            config::FlowSolver::Dsmc => FlowModel::solve(&self.dsmc, grid, wall_temperature_K, fs),
+            _ => FlowModel::solve(&self.free_molecular, grid, wall_temperature_K, fs),
+        }
+    }
+}
+
+/// The model of `flow.solver`, with its settings.
+pub fn model(cfg: &config::Flow) -> Box<dyn FlowModel> {
+    match cfg.solver {
+        config::FlowSolver::FreeMolecular => Box::new(free_molecular::FreeMolecular::from_config(cfg)),
+        config::FlowSolver::ShadowedFreeStream => Box::new(shadowed::ShadowedFreeStream::from_config(cfg)),
+        config::FlowSolver::Dsmc => Box::new(dsmc::Dsmc::from_config(cfg)),
+        config::FlowSolver::Auto => Box::new(Auto {
+            knudsen_threshold: cfg.auto_knudsen_threshold,
+            free_molecular: free_molecular::FreeMolecular::from_config(cfg),
+            dsmc: dsmc::Dsmc::from_config(cfg),
+        }),
+    }
+}
+
+/// Checks a flow problem: a valid free stream, one finite positive wall
+/// temperature per grain.
+pub fn check_inputs(grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<()> {
     fs.validate()?;
     if wall_temperature_K.len() != grid.len() {
         return Err(Error::Usage(format!("{} wall temperatures for {} grains", wall_temperature_K.len(), grid.len())));
@@ -246,17 +325,18 @@ pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], 
     if let Some(t) = wall_temperature_K.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
         return Err(Error::Usage(format!("wall temperature {t} K: must be a finite number > 0")));
     }
-    match cfg.solver {
-        config::FlowSolver::FreeMolecular => free_molecular::FreeMolecular::from_config(cfg).solve(grid, wall_temperature_K, fs),
-        config::FlowSolver::ShadowedFreeStream => Ok(shadowed::ShadowedFreeStream::from_config(cfg).solve(grid, fs)),
-        config::FlowSolver::Dsmc => Ok(dsmc::Dsmc::from_config(cfg).solve(grid, wall_temperature_K, fs)?.0),
-        config::FlowSolver::Auto => {
-            let choice = choose_solver(cfg, grid, fs);
-            let mut c = cfg.clone();
-            c.solver = choice.solver;
-            solve(&c, grid, wall_temperature_K, fs)
-        }
-    }
+    Ok(())
+}
+
+/// Solves the flow with the model of `flow.solver` (inputs checked).
+pub fn solve(cfg: &config::Flow, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+    solve_with(&*model(cfg), grid, wall_temperature_K, fs)
+}
+
+/// Solves the flow with `model` (inputs checked).
+pub fn solve_with(model: &dyn FlowModel, grid: &SphereGrid, wall_temperature_K: &[f64], fs: &FreeStream) -> Result<FlowSolution> {
+    check_inputs(grid, wall_temperature_K, fs)?;
+    model.solve(grid, wall_temperature_K, fs)
 }
 
 /// Projected area (m²) of the union of spheres seen along +x, by a
@@ -306,9 +386,13 @@ pub const COLLISION_DRAG_COEFFICIENT: f64 = 0.25;
 
 /// DSMC below `flow.auto_knudsen_threshold`, the collisionless solver above.
 pub fn choose_solver(cfg: &config::Flow, grid: &SphereGrid, fs: &FreeStream) -> SolverChoice {
+    choose(cfg.auto_knudsen_threshold, grid, fs)
+}
+
+fn choose(knudsen_threshold: f64, grid: &SphereGrid, fs: &FreeStream) -> SolverChoice {
     let d = grid.largest_extent();
     let sp = dsmc::collision::Vhs { mass_kg: fs.molecular_mass_kg, ..dsmc::collision::Vhs::n2() };
     let kn = sp.mean_free_path(fs.number_density_m3, fs.temperature_K) / d;
-    let solver = if kn < cfg.auto_knudsen_threshold { config::FlowSolver::Dsmc } else { config::FlowSolver::FreeMolecular };
+    let solver = if kn < knudsen_threshold { config::FlowSolver::Dsmc } else { config::FlowSolver::FreeMolecular };
     SolverChoice { solver, knudsen_number: kn, estimated_collision_error: COLLISION_DRAG_COEFFICIENT / kn }
 }

@@ -64,6 +64,9 @@ pub struct Setup {
     pub atmosphere: crate::atmosphere::AtmosphereTable,
     pub earth: Earth,
     pub sticking_speed_m_s: f64,
+    /// The flow model of `flow.solver`.
+    pub flow: Box<dyn crate::flow::FlowModel>,
+    /// How `coupling.mechanics` chooses the mechanics.
     pub policy: Box<dyn MechanicsPolicy>,
 }
 
@@ -87,6 +90,7 @@ impl Setup {
             atmosphere: crate::atmosphere::AtmosphereTable::new(&cfg.atmosphere)?,
             earth: Earth::new(&cfg.trajectory),
             sticking_speed_m_s: v_stick,
+            flow: crate::flow::model(&cfg.flow),
             policy: mechanics::policy(cfg.coupling.mechanics),
         })
     }
@@ -465,7 +469,7 @@ fn flow_solve_or_rescale(setup: &Setup, state: &mut State, fs: &FreeStream, labe
     let flow = &mut state.flow;
     if flow.is_empty() || state.solve_pending {
         let grid = SphereGrid::new(g.position(), &g.radius);
-        let sol = crate::flow::solve(&setup.cfg.flow, &grid, &g.temperature, fs)?;
+        let sol = crate::flow::solve_with(&*setup.flow, &grid, &g.temperature, fs)?;
         flow.force_N = sol.force_N;
         flow.heat_W = sol.heat_W;
         flow.solved_for = *fs;
