@@ -946,8 +946,8 @@ fn dsmc_sphere_bench(
         let mut c = cfg.flow.clone();
         c.domain_size_m = domain_diameters * 2.0 * r;
         c.front_distance_m = 0.25 * c.domain_size_m;
-        c.dsmc_molecules_in_domain = molecules;
-        c.dsmc_sample_flow_times = sample_flow_times;
+        c.dsmc.molecules_in_domain = molecules;
+        c.dsmc.sample_flow_times = sample_flow_times;
         c.batches = 16;
         let (d, st) = exit_on_error(Dsmc::from_config(&c).solve(&grid, &[t_w], &fs));
         let fm =

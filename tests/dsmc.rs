@@ -229,14 +229,14 @@ fn dsmc_agrees_with_the_free_molecular_solver_at_a_large_knudsen_number() {
     let mut cfg = dustball::config::Config::default().flow;
     cfg.domain_size_m = 8e-3;
     cfg.front_distance_m = 2e-3;
-    cfg.dsmc_molecules_in_domain = 100_000;
-    cfg.dsmc_sample_flow_times = 40.0;
+    cfg.dsmc.molecules_in_domain = 100_000;
+    cfg.dsmc.sample_flow_times = 40.0;
     cfg.batches = 16;
     let (d, stats) = Dsmc::from_config(&cfg).solve(&grid, &wall, &fs).unwrap();
     eprintln!("{stats:?}");
     assert!(stats.steady, "settled to {}", stats.transient_settling);
     // the λ rule alone would give 2 cells per axis; the body-size rule
-    // (flow.dsmc_cells_per_body_size = 2 per 2 mm across 8 mm) gives 8
+    // (flow.dsmc.cells_per_body_size = 2 per 2 mm across 8 mm) gives 8
     assert_eq!(stats.cells, 8usize.pow(3), "cells resolve the body");
     assert!(stats.collisions < stats.molecule_moves / 500, "{} collisions in {} moves", stats.collisions, stats.molecule_moves);
     let fm = FreeMolecular { molecules: 2_000_000, batches: 16, seed: 9, max_reflections: 100 }.solve(&grid, &wall, &fs).unwrap();
@@ -310,7 +310,7 @@ fn the_auto_error_coefficient_bounds_the_measured_collision_effect() {
 }
 
 /// Sub-cells: as fine as the local mean free path asks, as coarse as the
-/// molecules in the cell need (`flow.dsmc_min_molecules_per_subcell`).
+/// molecules in the cell need (`flow.dsmc.min_molecules_per_subcell`).
 #[test]
 fn subcells_follow_the_mean_free_path_and_the_molecule_count() {
     use dustball::flow::dsmc::subcells_per_axis;
@@ -353,8 +353,8 @@ fn a_sphere_at_knudsen_0_1_has_the_measured_drag() {
     let mut cfg = dustball::config::Config::default().flow;
     cfg.domain_size_m = 12e-3;
     cfg.front_distance_m = 3e-3;
-    cfg.dsmc_molecules_in_domain = 40_000;
-    cfg.dsmc_sample_flow_times = 4.0;
+    cfg.dsmc.molecules_in_domain = 40_000;
+    cfg.dsmc.sample_flow_times = 4.0;
     cfg.batches = 16;
     let (d, stats) = Dsmc::from_config(&cfg).solve(&grid, &[300.0], &fs).unwrap();
     eprintln!("{stats:?}");
@@ -381,9 +381,9 @@ fn dsmc_gives_the_same_bits_for_any_thread_count() {
     let mut cfg = dustball::config::Config::default().flow;
     cfg.domain_size_m = 8e-3;
     cfg.front_distance_m = 2e-3;
-    cfg.dsmc_molecules_in_domain = 20_000;
-    cfg.dsmc_sample_flow_times = 4.0;
-    cfg.dsmc_transient_flow_times = 1.0;
+    cfg.dsmc.molecules_in_domain = 20_000;
+    cfg.dsmc.sample_flow_times = 4.0;
+    cfg.dsmc.transient_flow_times = 1.0;
     cfg.batches = 8;
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
@@ -411,10 +411,10 @@ fn the_auto_model_returns_the_chosen_solvers_loads() {
     let sp = Vhs::n2();
     let mut cfg = dustball::config::Config::default().flow;
     cfg.molecules = 20_000;
-    cfg.dsmc_molecules_in_domain = 2_000;
-    cfg.dsmc_max_cells_per_axis = 8;
-    cfg.dsmc_sample_flow_times = 1.0;
-    cfg.dsmc_transient_flow_times = 0.5;
+    cfg.dsmc.molecules_in_domain = 2_000;
+    cfg.dsmc.max_cells_per_axis = 8;
+    cfg.dsmc.sample_flow_times = 1.0;
+    cfg.dsmc.transient_flow_times = 0.5;
     let grid = SphereGrid::new(&[[0.0; 3], [2e-3, 0.0, 0.0]], &[1e-3, 1e-3]);
     let walls = [300.0, 300.0];
     for (kn, expected) in [(300.0, FlowSolver::FreeMolecular), (3.0, FlowSolver::Dsmc)] {

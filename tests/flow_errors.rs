@@ -90,8 +90,8 @@ fn dsmc_calibration(molecules_in_domain: u64, sample_flow_times: f64, batches: u
     let mut cfg = dustball::config::Config::default().flow;
     cfg.domain_size_m = 8e-3;
     cfg.front_distance_m = 2e-3;
-    cfg.dsmc_molecules_in_domain = molecules_in_domain;
-    cfg.dsmc_sample_flow_times = sample_flow_times;
+    cfg.dsmc.molecules_in_domain = molecules_in_domain;
+    cfg.dsmc.sample_flow_times = sample_flow_times;
     cfg.batches = batches;
     let (mut d, mut de, mut q, mut qe) = (vec![], vec![], vec![], vec![]);
     let t0 = std::time::Instant::now();

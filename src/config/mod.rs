@@ -276,6 +276,9 @@ fn explain_serde(path: &str, inner: &str) -> String {
             format!("{path}.{field}")
         };
         let allowed = rest.split_once("expected ").map(|x| x.1).unwrap_or("");
+        if let Some(k) = field.strip_prefix("dsmc_").filter(|_| path == "flow" || path.starts_with("flow.")) {
+            return format!("config key `flow.{field}` is now `flow.dsmc.{k}`: the DSMC's keys form the [flow.dsmc] table");
+        }
         return format!("unknown config key `{key}`; allowed here: {allowed}");
     }
     format!("config key `{path}`: {inner}")

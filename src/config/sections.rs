@@ -195,7 +195,7 @@ pub struct Flow {
     /// The flow model: "free-molecular" (collisionless test-particle Monte Carlo,
     /// the exact free-molecular limit), "shadowed-free-stream" (Eqs. 30–31 per
     /// grain times its unshadowed cross-section, the cheap model), "dsmc"
-    /// (gas collisions included, the `dsmc_*` keys) or "auto" (DSMC below
+    /// (gas collisions included, `[flow.dsmc]`) or "auto" (DSMC below
     /// `auto_knudsen_threshold`, free-molecular above). Default "free-molecular".
     pub solver: FlowSolver,
     /// Γ, drag coefficient of a free grain, Eq. 30 (–). Default 1, Sect. 5.
@@ -223,30 +223,8 @@ pub struct Flow {
     /// collisions, 0.25/Kn, is 2.5 % (measured on a sphere at Kn = 10: 0.0–2.2 % at M = 4–22.7;
     /// on draconid96 at 100 km, Kn = 22: 0.4 ± 0.3 % for ~300× the cost; docs/validation.md).
     pub auto_knudsen_threshold: f64,
-    /// DSMC: simulated molecules in the domain at the free-stream density (–). Default 1e6.
-    pub dsmc_molecules_in_domain: u64,
-    /// DSMC: cells (or sub-cells) per local mean free path, at least (–). Default 3.
-    pub dsmc_cells_per_mean_free_path: f64,
-    /// DSMC: cells per extent of the meteoroid, at least (–): near a body smaller
-    /// than λ the gas it re-emits varies on its scale. Default 2.
-    pub dsmc_cells_per_body_size: f64,
-    /// DSMC: cells per domain edge, at most (–). Default 32.
-    pub dsmc_max_cells_per_axis: u32,
-    /// DSMC: sub-cells per cell edge where the gas is dense, at most (–). Default 8.
-    pub dsmc_max_subcells_per_axis: u32,
-    /// DSMC: simulated molecules per collision sub-cell, at least, on average (–):
-    /// a cell is split into no more sub-cells than its mean molecule count over
-    /// this allows. Sub-cells holding a molecule or two pair the same two
-    /// molecules step after step (repeated collisions that carry nothing between
-    /// the gas's molecules): with 0.1 molecule per sub-cell a sphere's drag at
-    /// Kn = 0.1 came out 42 % above experiment. Default 8.
-    pub dsmc_min_molecules_per_subcell: f64,
-    /// DSMC: the step as a fraction of the shortest mean collision time and of the cell crossing time (–). Default 0.25.
-    pub dsmc_time_step_fraction: f64,
-    /// DSMC: transient before sampling, in residence times L/c_w of the gas the grains re-emit (–). Default 3.
-    pub dsmc_transient_flow_times: f64,
-    /// DSMC: sampling, in free-stream flow-through times L/U (–). Default 20.
-    pub dsmc_sample_flow_times: f64,
+    /// `[flow.dsmc]`: the DSMC's settings ("dsmc", and "auto" below the threshold).
+    pub dsmc: FlowDsmc,
 }
 
 /// Flow model of `flow.solver`.
@@ -286,15 +264,53 @@ impl Default for Flow {
             max_reflections: 10_000,
             shadow_rays_per_grain: 64,
             auto_knudsen_threshold: 10.0,
-            dsmc_molecules_in_domain: 1_000_000,
-            dsmc_cells_per_mean_free_path: 3.0,
-            dsmc_cells_per_body_size: 2.0,
-            dsmc_max_cells_per_axis: 32,
-            dsmc_max_subcells_per_axis: 8,
-            dsmc_min_molecules_per_subcell: 8.0,
-            dsmc_time_step_fraction: 0.25,
-            dsmc_transient_flow_times: 3.0,
-            dsmc_sample_flow_times: 20.0,
+            dsmc: FlowDsmc::default(),
+        }
+    }
+}
+
+/// `[flow.dsmc]`: the DSMC's settings (Sect. 3.1.2 and docs/model.md, "DSMC").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FlowDsmc {
+    /// Simulated molecules in the domain at the free-stream density (–). Default 1e6.
+    pub molecules_in_domain: u64,
+    /// Cells (or sub-cells) per local mean free path, at least (–). Default 3.
+    pub cells_per_mean_free_path: f64,
+    /// Cells per extent of the meteoroid, at least (–): near a body smaller
+    /// Than λ the gas it re-emits varies on its scale. Default 2.
+    pub cells_per_body_size: f64,
+    /// Cells per domain edge, at most (–). Default 32.
+    pub max_cells_per_axis: u32,
+    /// Sub-cells per cell edge where the gas is dense, at most (–). Default 8.
+    pub max_subcells_per_axis: u32,
+    /// Simulated molecules per collision sub-cell, at least, on average (–):
+    /// A cell is split into no more sub-cells than its mean molecule count over
+    /// This allows. Sub-cells holding a molecule or two pair the same two
+    /// Molecules step after step (repeated collisions that carry nothing between
+    /// The gas's molecules): with 0.1 molecule per sub-cell a sphere's drag at
+    /// Kn = 0.1 came out 42 % above experiment. Default 8.
+    pub min_molecules_per_subcell: f64,
+    /// The step as a fraction of the shortest mean collision time and of the cell crossing time (–). Default 0.25.
+    pub time_step_fraction: f64,
+    /// Transient before sampling, in residence times L/c_w of the gas the grains re-emit (–). Default 3.
+    pub transient_flow_times: f64,
+    /// Sampling, in free-stream flow-through times L/U (–). Default 20.
+    pub sample_flow_times: f64,
+}
+
+impl Default for FlowDsmc {
+    fn default() -> Self {
+        FlowDsmc {
+            molecules_in_domain: 1_000_000,
+            cells_per_mean_free_path: 3.0,
+            cells_per_body_size: 2.0,
+            max_cells_per_axis: 32,
+            max_subcells_per_axis: 8,
+            min_molecules_per_subcell: 8.0,
+            time_step_fraction: 0.25,
+            transient_flow_times: 3.0,
+            sample_flow_times: 20.0,
         }
     }
 }

@@ -199,21 +199,21 @@ impl Config {
             return Err(Error::value("flow.shadow_rays_per_grain", 0, "must be >= 1"));
         }
         positive("flow.auto_knudsen_threshold", f.auto_knudsen_threshold)?;
-        if f.dsmc_molecules_in_domain == 0 {
-            return Err(Error::value("flow.dsmc_molecules_in_domain", 0, "must be >= 1"));
+        if f.dsmc.molecules_in_domain == 0 {
+            return Err(Error::value("flow.dsmc.molecules_in_domain", 0, "must be >= 1"));
         }
-        positive("flow.dsmc_cells_per_mean_free_path", f.dsmc_cells_per_mean_free_path)?;
-        non_negative("flow.dsmc_cells_per_body_size", f.dsmc_cells_per_body_size)?;
-        if f.dsmc_max_cells_per_axis < 2 || f.dsmc_max_cells_per_axis > 1024 {
-            return Err(Error::value("flow.dsmc_max_cells_per_axis", f.dsmc_max_cells_per_axis, "must lie in [2, 1024]"));
+        positive("flow.dsmc.cells_per_mean_free_path", f.dsmc.cells_per_mean_free_path)?;
+        non_negative("flow.dsmc.cells_per_body_size", f.dsmc.cells_per_body_size)?;
+        if f.dsmc.max_cells_per_axis < 2 || f.dsmc.max_cells_per_axis > 1024 {
+            return Err(Error::value("flow.dsmc.max_cells_per_axis", f.dsmc.max_cells_per_axis, "must lie in [2, 1024]"));
         }
-        if f.dsmc_max_subcells_per_axis < 1 || f.dsmc_max_subcells_per_axis > 64 {
-            return Err(Error::value("flow.dsmc_max_subcells_per_axis", f.dsmc_max_subcells_per_axis, "must lie in [1, 64]"));
+        if f.dsmc.max_subcells_per_axis < 1 || f.dsmc.max_subcells_per_axis > 64 {
+            return Err(Error::value("flow.dsmc.max_subcells_per_axis", f.dsmc.max_subcells_per_axis, "must lie in [1, 64]"));
         }
-        positive("flow.dsmc_min_molecules_per_subcell", f.dsmc_min_molecules_per_subcell)?;
-        within("flow.dsmc_time_step_fraction", f.dsmc_time_step_fraction, 0.0, 1.0, true, false)?;
-        positive("flow.dsmc_transient_flow_times", f.dsmc_transient_flow_times)?;
-        positive("flow.dsmc_sample_flow_times", f.dsmc_sample_flow_times)?;
+        positive("flow.dsmc.min_molecules_per_subcell", f.dsmc.min_molecules_per_subcell)?;
+        within("flow.dsmc.time_step_fraction", f.dsmc.time_step_fraction, 0.0, 1.0, true, false)?;
+        positive("flow.dsmc.transient_flow_times", f.dsmc.transient_flow_times)?;
+        positive("flow.dsmc.sample_flow_times", f.dsmc.sample_flow_times)?;
 
         let r = &self.radiation;
         if r.rays_per_grain == 0 {

@@ -11,11 +11,11 @@
 //! front of the meteoroid); the same diffuse, fully accommodating grain
 //! surfaces and the same expected-value tally as the free-molecular solver.
 //!
-//! Steady state: after `flow.dsmc_transient_flow_times` residence times
+//! Steady state: after `flow.dsmc.transient_flow_times` residence times
 //! L/c_w of the gas the grains re-emit (c_w = √(2kT_w/m), slower than the free
 //! stream) the number of molecules in the domain must have settled (the last two
 //! quarters of the transient within 2 %; the solver says so otherwise), then
-//! the loads are sampled for `flow.dsmc_sample_flow_times` free-stream
+//! the loads are sampled for `flow.dsmc.sample_flow_times` free-stream
 //! flow-through times L/U, split into
 //! `flow.batches` consecutive windows whose spread gives the statistical
 //! errors. Every random stream is keyed by (seed, step, chunk or cell), and
@@ -104,15 +104,15 @@ impl Dsmc {
     pub fn from_config(cfg: &config::Flow) -> Self {
         Dsmc {
             species: Vhs::n2(),
-            molecules_in_domain: cfg.dsmc_molecules_in_domain,
-            cells_per_mean_free_path: cfg.dsmc_cells_per_mean_free_path,
-            cells_per_body_size: cfg.dsmc_cells_per_body_size,
-            max_cells_per_axis: cfg.dsmc_max_cells_per_axis as usize,
-            max_subcells_per_axis: cfg.dsmc_max_subcells_per_axis as usize,
-            min_molecules_per_subcell: cfg.dsmc_min_molecules_per_subcell,
-            time_step_fraction: cfg.dsmc_time_step_fraction,
-            transient_flow_times: cfg.dsmc_transient_flow_times,
-            sample_flow_times: cfg.dsmc_sample_flow_times,
+            molecules_in_domain: cfg.dsmc.molecules_in_domain,
+            cells_per_mean_free_path: cfg.dsmc.cells_per_mean_free_path,
+            cells_per_body_size: cfg.dsmc.cells_per_body_size,
+            max_cells_per_axis: cfg.dsmc.max_cells_per_axis as usize,
+            max_subcells_per_axis: cfg.dsmc.max_subcells_per_axis as usize,
+            min_molecules_per_subcell: cfg.dsmc.min_molecules_per_subcell,
+            time_step_fraction: cfg.dsmc.time_step_fraction,
+            transient_flow_times: cfg.dsmc.transient_flow_times,
+            sample_flow_times: cfg.dsmc.sample_flow_times,
             batches: cfg.batches,
             seed: cfg.seed,
             max_reflections: cfg.max_reflections,
