@@ -3,7 +3,10 @@
 //! simulation of a high altitude cometary dustball meteoroid".
 //!
 //! SI units everywhere inside; each config key and Parquet column carries its
-//! unit in its name. The folders mirror the physics of the paper.
+//! unit in its name. The folders mirror the physics of the paper; `stage`
+//! holds what each executable does (files, progress, pictures), `io` the
+//! artifacts' records and schemas, `plot` the pictures. Layers: config, io,
+//! geometry → physics → plot → stage (no module imports one to its right).
 
 // Units stay in identifiers (heat_of_ablation_J_kg, temperature_K), as in the artifacts.
 #![allow(non_snake_case)]
@@ -24,6 +27,7 @@ pub mod io;
 pub mod plot;
 pub mod products;
 pub mod radiation;
+pub mod stage;
 pub mod thermal;
 pub mod time;
 pub mod trajectory;

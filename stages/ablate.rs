@@ -16,7 +16,7 @@ fn main() {
     pb.set_style(indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} grains  {elapsed_precise} (eta {eta})").expect("template"));
     let tick = || pb.inc(1);
     let total = |n: usize| pb.set_length(n as u64);
-    let summary = exit_on_error(dustball::ablation::run(&cfg, &args.common.run_dir, &tick, &total));
+    let summary = exit_on_error(dustball::stage::ablate::run(&cfg, &args.common.run_dir, &tick, &total));
     pb.finish_and_clear();
     println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
 }

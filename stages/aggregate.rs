@@ -33,7 +33,7 @@ fn main() {
         pb.set_message(format!("(build {build})"));
         pb.set_position(k as u64);
     };
-    let summary = exit_on_error(dustball::aggregate::run(&cfg, &args.common.run_dir, &progress));
+    let summary = exit_on_error(dustball::stage::aggregate::run(&cfg, &args.common.run_dir, &progress));
     pb.finish_and_clear();
     println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
 }

@@ -321,7 +321,7 @@ fn main() {
         }
         What::Fit { observed } => {
             let t0 = Instant::now();
-            let s = exit_on_error(dustball::fit::run(&cfg, &args.common.run_dir, &observed, &|_| {}));
+            let s = exit_on_error(dustball::stage::fit::run(&cfg, &args.common.run_dir, &observed, &|_| {}));
             println!(
                 "{} evaluations in {:.2} s ({:.2} s each): L = {:.4e} J/kg, tau = {:.5}, RMS {:.4} mag",
                 s.evaluations,
@@ -415,7 +415,7 @@ fn ablation_accuracy(cfg: &dustball::Config, reference: &std::path::Path, rtols:
             let mut c = cfg.clone();
             c.ablation.heat_of_ablation_J_kg = Some(l);
             c.ablation.rtol = rt;
-            let start = start_at(&c, 120e3, c.trajectory.initial_speed_m_s, 30e-6, c.environment_temperature_K());
+            let start = start_at(&c, 120e3, c.trajectory.initial_speed_m_s, 30e-6, dustball::thermal::environment_temperature_K(&c));
             // timing at the stage's output interval, read-outs on a fine grid
             let n = 20;
             let t0 = Instant::now();
@@ -611,7 +611,7 @@ fn flow_bench(cfg: &dustball::Config, height_m: f64, counts: &[u64], reference: 
     let n = agg.len();
     let air = exit_on_error(dustball::atmosphere::nrlmsise00(&cfg.atmosphere, height_m));
     let fs = FreeStream::from_air(&air, cfg.trajectory.initial_speed_m_s);
-    let walls = vec![cfg.initial_temperature_K(); n];
+    let walls = vec![dustball::thermal::initial_temperature_K(cfg); n];
     let area = projected_area(&grid, 1024);
     println!(
         "aggregate: {n} grains, grid {:?} built in {:.1} ms; free stream at {:.0} km: s = {:.1}, rho = {:.3e} kg/m3; projected area {:.4e} m2",
@@ -734,7 +734,7 @@ fn view_factor_bench(cfg: &dustball::Config, rays: &[u64]) {
     // a test temperature field: 1500 K at the front (x min) to 300 K at the back
     let (xmin, xmax) = agg.position.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p[0]), b.max(p[0])));
     let temps: Vec<f64> = agg.position.iter().map(|p| 1500.0 - 1200.0 * (p[0] - xmin) / (xmax - xmin)).collect();
-    let t_env = cfg.environment_temperature_K();
+    let t_env = dustball::thermal::environment_temperature_K(cfg);
     let eps = cfg.material.emissivity;
     let mut runs = vec![];
     for &r in rays {

@@ -31,7 +31,7 @@ fn main() {
                 "entry" => dustball::entry::SECTIONS,
                 "ablate" => dustball::ablation::SECTIONS,
                 "fit" => dustball::fit::SECTIONS,
-                "flow" => dustball::flow::tool::SECTIONS,
+                "flow" => dustball::stage::flow::SECTIONS,
                 other => exit_on_error(Err(Error::Usage(format!(
                     "--stage: unknown stage `{other}`; known: aggregate, entry, ablate, fit, flow"
                 )))),

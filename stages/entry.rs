@@ -25,19 +25,19 @@ fn main() {
     let args = Args::parse();
     let cfg = exit_on_error(args.common.load());
     if args.plots_only {
-        let rows = exit_on_error(dustball::entry::output::plots_only(&cfg, &args.common.run_dir));
+        let rows = exit_on_error(dustball::stage::entry::plots_only(&cfg, &args.common.run_dir));
         println!("{}", serde_json::json!({ "plots_from_history_rows": rows }));
         return;
     }
     // Ctrl-C: checkpoint at the next step boundary and stop; a second Ctrl-C stops at once
     let _ = ctrlc::set_handler(|| {
         use std::sync::atomic::Ordering;
-        if dustball::entry::INTERRUPTED.swap(true, Ordering::SeqCst) {
+        if dustball::stage::entry::INTERRUPTED.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
         eprintln!("\ndustball-entry: Ctrl-C: writing a checkpoint at the next step (Ctrl-C again to stop at once)");
     });
-    let opts = dustball::entry::RunOptions { resume: args.resume, progress: !args.quiet && std::io::stderr().is_terminal() };
-    let summary = exit_on_error(dustball::entry::run_with(&cfg, &args.common.run_dir, opts));
+    let opts = dustball::stage::entry::RunOptions { resume: args.resume, progress: !args.quiet && std::io::stderr().is_terminal() };
+    let summary = exit_on_error(dustball::stage::entry::run_with(&cfg, &args.common.run_dir, opts));
     println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
 }

@@ -19,7 +19,7 @@ fn main() {
     let progress = |e: &dustball::fit::Evaluation| {
         pb.set_message(format!("L = {:.4e} J/kg: objective {:.4} mag", e.heat_of_ablation_J_kg, e.objective_mag))
     };
-    let summary = exit_on_error(dustball::fit::run(&cfg, &args.common.run_dir, &args.observed, &progress));
+    let summary = exit_on_error(dustball::stage::fit::run(&cfg, &args.common.run_dir, &args.observed, &progress));
     pb.finish_and_clear();
     println!("{}", serde_json::to_string_pretty(&summary).expect("json"));
 }

@@ -3,7 +3,7 @@
 #![allow(non_snake_case)]
 use clap::Parser;
 use dustball::cli::{exit_on_error, spinner, CommonArgs};
-use dustball::flow::tool::{run, Request};
+use dustball::stage::flow::{run, Request};
 
 #[derive(Parser)]
 #[command(name = "dustball-flow", about = "Free-molecular flow (and view factors) over the aggregate or one sphere; flow along +x")]

@@ -49,7 +49,7 @@ fn one_60_um_grain_matches_scipy_radau() {
         let l = case["heat_of_ablation_J_kg"].as_f64().unwrap();
         let mut c = cfg.clone();
         c.ablation.heat_of_ablation_J_kg = Some(l);
-        let start = start_at(&c, 120e3, c.trajectory.initial_speed_m_s, 30e-6, c.environment_temperature_K());
+        let start = start_at(&c, 120e3, c.trajectory.initial_speed_m_s, 30e-6, dustball::thermal::environment_temperature_K(&c));
         let t = run(&c, &air, &start, 2e-4);
         check_invariants(&t, &format!("L = {l}"));
         let h01 = height_at_mass_fraction(&t, 0.99).unwrap();
@@ -84,7 +84,7 @@ fn one_60_um_grain_matches_scipy_radau() {
 fn hard_cases_end_cleanly() {
     let base = Config::default();
     let air = AtmosphereTable::new(&base.atmosphere).unwrap();
-    let t_env = base.environment_temperature_K();
+    let t_env = dustball::thermal::environment_temperature_K(&base);
     let v0 = base.trajectory.initial_speed_m_s;
     struct Case {
         name: &'static str,
@@ -163,7 +163,7 @@ fn energy_budget_residual_shrinks_with_the_tolerance() {
     for rtol in [1e-4, 1e-5, 1e-6] {
         let mut cfg = Config::default();
         cfg.ablation.rtol = rtol;
-        let start = start_at(&cfg, 120e3, cfg.trajectory.initial_speed_m_s, 30e-6, cfg.environment_temperature_K());
+        let start = start_at(&cfg, 120e3, cfg.trajectory.initial_speed_m_s, 30e-6, dustball::thermal::environment_temperature_K(&cfg));
         let t = run(&cfg, &air, &start, 0.01);
         let r = t.budget.mechanical_residual().max(t.budget.thermal_residual());
         assert!(r < 100.0 * rtol && r < 0.5 * last, "rtol {rtol}: residual {r}");

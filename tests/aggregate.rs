@@ -117,11 +117,11 @@ fn same_seed_same_bytes_other_seed_other_aggregate() {
     let a = dir.join("a");
     let b = dir.join("b");
     let c = dir.join("c");
-    dustball::aggregate::run(&cfg, &a, &|_, _| {}).unwrap();
-    dustball::aggregate::run(&cfg, &b, &|_, _| {}).unwrap();
+    dustball::stage::aggregate::run(&cfg, &a, &|_, _| {}).unwrap();
+    dustball::stage::aggregate::run(&cfg, &b, &|_, _| {}).unwrap();
     let mut other = cfg.clone();
     other.aggregate.seed = 7;
-    dustball::aggregate::run(&other, &c, &|_, _| {}).unwrap();
+    dustball::stage::aggregate::run(&other, &c, &|_, _| {}).unwrap();
     let fa = std::fs::read(a.join("aggregate.parquet")).unwrap();
     let fb = std::fs::read(b.join("aggregate.parquet")).unwrap();
     let fc = std::fs::read(c.join("aggregate.parquet")).unwrap();

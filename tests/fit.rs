@@ -14,7 +14,7 @@ fn grains(cfg: &Config) -> Separated {
     for i in 0..400u32 {
         let m = power_law_quantile((i as f64 + 0.5) / 400.0, a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index);
         let r = grain_radius(m, cfg.material.grain_density_kg_m3);
-        let g = start_at(cfg, 120e3, cfg.trajectory.initial_speed_m_s, r, cfg.environment_temperature_K());
+        let g = start_at(cfg, 120e3, cfg.trajectory.initial_speed_m_s, r, dustball::thermal::environment_temperature_K(cfg));
         s.grain_id.push(i);
         s.release_time_s.push(g.time_s);
         s.position_m.push(g.position_m);
@@ -112,7 +112,7 @@ fn a_fit_without_overlap_is_refused_and_writes_nothing() {
     }
     let p = dir.join("low.csv");
     write_observation(&p, &obs, "shifted").unwrap();
-    let e = dustball::fit::run(&cfg, &dir, &p, &|_| {}).unwrap_err();
+    let e = dustball::stage::fit::run(&cfg, &dir, &p, &|_| {}).unwrap_err();
     assert_eq!(e.exit_code(), 2, "{e}");
     let msg = e.to_string();
     assert!(msg.contains("low.csv") && msg.contains("only 0 of") && msg.contains("fit.min_overlap_points"), "{msg}");

@@ -52,7 +52,7 @@ impl GrainModel {
     pub fn new(cfg: &crate::Config) -> Self {
         let m = &cfg.material;
         let l = cfg.ablation.heat_of_ablation_J_kg.unwrap_or(m.heat_of_ablation_J_kg);
-        let t_env = cfg.environment_temperature_K();
+        let t_env = crate::thermal::environment_temperature_K(cfg);
         GrainModel {
             grain_density: m.grain_density_kg_m3,
             specific_heat: m.specific_heat_J_kg_K,

@@ -26,10 +26,7 @@ type Node = GeomWithData<[f64; 3], u32>;
 
 /// Directions per grain used for porosity during the build and at the end.
 const HULL_DIRECTIONS_BUILD: usize = 42;
-/// Lowest porosity the builder reaches: its sequential placement of touching
-/// grains fills the sampling ball at about 0.56–0.59 (measured on `small` and
-/// `draconid96`, docs/model.md), so lower targets are refused by the config check.
-pub const MIN_POROSITY: f64 = 0.6;
+pub use crate::config::MIN_POROSITY;
 const HULL_DIRECTIONS_FINAL: usize = 100;
 /// Fractions of the target mass at which the porosity is checked.
 const CHECKS: &[f64] = &[0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.93, 0.96, 0.98, 0.99];

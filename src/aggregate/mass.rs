@@ -2,16 +2,10 @@
 //! constant (Sect. 6.4), and radii from Eq. 8.
 
 use crate::config::{Aggregate, MassDistribution};
+// the configured distribution's mean and the size estimate are derived
+// quantities of the [aggregate] section, checked by the config: they live there
+pub use crate::config::{estimated_grains, mean_grain_mass, power_law_norm, BUILD_BYTES_PER_GRAIN, BUILD_SECONDS_PER_GRAIN};
 use rand::RngExt;
-
-/// ∫_{m_l}^{m_u} m^-s dm, the normalisation of Eq. 7 (any finite s).
-pub fn power_law_norm(m_l: f64, m_u: f64, s: f64) -> f64 {
-    if (s - 1.0).abs() < 1e-12 {
-        (m_u / m_l).ln()
-    } else {
-        (m_u.powf(1.0 - s) - m_l.powf(1.0 - s)) / (1.0 - s)
-    }
-}
 
 /// CDF of the power law of Eq. 7 on [m_l, m_u].
 pub fn power_law_cdf(m: f64, m_l: f64, m_u: f64, s: f64) -> f64 {
@@ -58,33 +52,6 @@ pub fn sample_mass<R: rand::Rng>(a: &Aggregate, rng: &mut R) -> f64 {
         },
     }
 }
-
-/// Mean grain mass of the configured distribution (kg): ∫ m f(m) dm for the
-/// power law of Eq. 7, the mean of the Gaussian (its truncation to [m_l, m_u]
-/// shifts it by less than the interval), or the constant mass.
-pub fn mean_grain_mass(a: &Aggregate) -> f64 {
-    use crate::config::MassDistribution;
-    match a.mass_distribution {
-        MassDistribution::PowerLaw => {
-            power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index - 1.0)
-                / power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index)
-        }
-        MassDistribution::Gaussian => a.gaussian_mean_kg.clamp(a.grain_mass_min_kg, a.grain_mass_max_kg),
-        MassDistribution::Constant => a.constant_grain_mass_kg,
-    }
-}
-
-/// Estimated grain count of an aggregate of `a.mass_kg`.
-pub fn estimated_grains(a: &Aggregate) -> f64 {
-    a.mass_kg / mean_grain_mass(a)
-}
-
-/// Peak memory of stage 1 per grain (bytes), measured: 62 MB for the 35,728
-/// grains of draconid96 (docs/benchmarks.md), rounded up.
-pub const BUILD_BYTES_PER_GRAIN: f64 = 1800.0;
-/// Wall time of stage 1 per grain and build (s), measured on 2 cores
-/// (20–44 µs, docs/benchmarks.md), for the ETA.
-pub const BUILD_SECONDS_PER_GRAIN: f64 = 40e-6;
 
 #[cfg(test)]
 mod tests {

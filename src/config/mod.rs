@@ -117,16 +117,6 @@ impl Config {
     pub fn section_hash(&self, names: &[&str]) -> String {
         sha256_hex(self.section_text(names).as_bytes())
     }
-
-    /// Environment temperature of Eq. 12, T_env = (E_0 / (4 ε σ))^(1/4) (K).
-    pub fn environment_temperature_K(&self) -> f64 {
-        crate::thermal::environment_temperature(self.radiation.solar_constant_W_m2, self.material.emissivity)
-    }
-
-    /// Initial grain temperature: `thermal.initial_temperature_K`, else T_env.
-    pub fn initial_temperature_K(&self) -> f64 {
-        self.thermal.initial_temperature_K.unwrap_or_else(|| self.environment_temperature_K())
-    }
 }
 
 /// The keys whose values differ between two resolved TOML texts, as

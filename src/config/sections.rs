@@ -100,6 +100,50 @@ pub struct Aggregate {
     pub max_grains: u64,
 }
 
+// Derived quantities of [aggregate] (the config checks them; the builder
+// uses them): the grain-mass distribution's normalisation and mean, the size
+// estimate and the builder's measured costs.
+
+/// ∫_{m_l}^{m_u} m^-s dm, the normalisation of Eq. 7 (any finite s).
+pub fn power_law_norm(m_l: f64, m_u: f64, s: f64) -> f64 {
+    if (s - 1.0).abs() < 1e-12 {
+        (m_u / m_l).ln()
+    } else {
+        (m_u.powf(1.0 - s) - m_l.powf(1.0 - s)) / (1.0 - s)
+    }
+}
+
+/// Mean grain mass of the configured distribution (kg): ∫ m f(m) dm for the
+/// power law of Eq. 7, the mean of the Gaussian (its truncation to [m_l, m_u]
+/// shifts it by less than the interval), or the constant mass.
+pub fn mean_grain_mass(a: &Aggregate) -> f64 {
+    match a.mass_distribution {
+        MassDistribution::PowerLaw => {
+            power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index - 1.0)
+                / power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index)
+        }
+        MassDistribution::Gaussian => a.gaussian_mean_kg.clamp(a.grain_mass_min_kg, a.grain_mass_max_kg),
+        MassDistribution::Constant => a.constant_grain_mass_kg,
+    }
+}
+
+/// Estimated grain count of an aggregate of `a.mass_kg`.
+pub fn estimated_grains(a: &Aggregate) -> f64 {
+    a.mass_kg / mean_grain_mass(a)
+}
+
+/// Peak memory of stage 1 per grain (bytes), measured: 62 MB for the 35,728
+/// grains of draconid96 (docs/benchmarks.md), rounded up.
+pub const BUILD_BYTES_PER_GRAIN: f64 = 1800.0;
+/// Wall time of stage 1 per grain and build (s), measured on 2 cores
+/// (20–44 µs, docs/benchmarks.md), for the ETA.
+pub const BUILD_SECONDS_PER_GRAIN: f64 = 40e-6;
+
+/// Lowest porosity the builder reaches: its sequential placement of touching
+/// grains fills the sampling ball at about 0.56–0.59 (measured on `small` and
+/// `draconid96`, docs/model.md), so lower targets are refused by the config check.
+pub const MIN_POROSITY: f64 = 0.6;
+
 impl Default for Aggregate {
     fn default() -> Self {
         Aggregate {

@@ -69,13 +69,13 @@ impl Config {
 
         let a = &self.aggregate;
         positive("aggregate.mass_kg", a.mass_kg)?;
-        if !(a.porosity.is_finite() && a.porosity >= crate::aggregate::build::MIN_POROSITY && a.porosity < 1.0) {
+        if !(a.porosity.is_finite() && a.porosity >= super::sections::MIN_POROSITY && a.porosity < 1.0) {
             return Err(Error::value(
                 "aggregate.porosity",
                 num(a.porosity),
                 &format!(
                     "must lie in [{}, 1): the builder's sequential packing of touching grains (Sect. 2.3) reaches no denser aggregate",
-                    crate::aggregate::build::MIN_POROSITY
+                    super::sections::MIN_POROSITY
                 ),
             ));
         }
@@ -91,7 +91,7 @@ impl Config {
         // With 0 < m_l < m_u every finite s gives a normalisable f(m) = m^-s; only
         // a non-finite index (or one so large that m^(1-s) overflows) has none.
         let s = a.power_law_index;
-        let norm = crate::aggregate::mass::power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, s);
+        let norm = super::sections::power_law_norm(a.grain_mass_min_kg, a.grain_mass_max_kg, s);
         if !s.is_finite() || !norm.is_finite() || norm <= 0.0 {
             return Err(Error::value(
                 "aggregate.power_law_index",
@@ -122,7 +122,7 @@ impl Config {
         if a.max_builds == 0 {
             return Err(Error::value("aggregate.max_builds", a.max_builds, "must be >= 1"));
         }
-        let grains = crate::aggregate::mass::estimated_grains(a);
+        let grains = super::sections::estimated_grains(a);
         if grains > a.max_grains as f64 {
             return Err(Error::value(
                 "aggregate.mass_kg",
@@ -131,10 +131,10 @@ impl Config {
                     "gives about {:.2e} grains (mean grain mass {} kg), about {:.1} GB for stage 1 alone; \
                      aggregate.max_grains = {} allows at most {} kg: raise aggregate.max_grains to build it",
                     grains,
-                    num(crate::aggregate::mass::mean_grain_mass(a)),
-                    grains * crate::aggregate::mass::BUILD_BYTES_PER_GRAIN / 1e9,
+                    num(super::sections::mean_grain_mass(a)),
+                    grains * super::sections::BUILD_BYTES_PER_GRAIN / 1e9,
                     a.max_grains,
-                    num(a.max_grains as f64 * crate::aggregate::mass::mean_grain_mass(a))
+                    num(a.max_grains as f64 * super::sections::mean_grain_mass(a))
                 ),
             ));
         }

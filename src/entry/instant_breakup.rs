@@ -19,7 +19,7 @@ pub fn release(cfg: &Config, grains: &Grains) -> Separated {
     let vel = [v * u[0], v * u[1], v * u[2]];
     let time = s / v;
     let axes = moving_frame_axes(t);
-    let temp = cfg.initial_temperature_K();
+    let temp = crate::thermal::initial_temperature_K(cfg);
     let n = grains.id.len();
     let mut out = Separated::default();
     for i in 0..n {

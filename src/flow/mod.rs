@@ -23,7 +23,6 @@ pub mod dsmc;
 pub mod free_molecular;
 pub mod maxwell;
 pub mod shadowed;
-pub mod tool;
 
 use crate::atmosphere::AirState;
 use crate::config;

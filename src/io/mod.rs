@@ -2,6 +2,7 @@
 
 pub mod meta;
 pub mod parquet_io;
+pub mod records;
 pub mod run_dir;
 pub mod schema;
 

@@ -242,3 +242,31 @@ fn thi_image(path: &Path, size: (u32, u32), p: &Products) -> Result<()> {
     }
     Raster { width: size.0, height: size.1, data: buf }.write_png(path)
 }
+
+/// The fit's picture: the observed points and the fitted light curve (height
+/// against absolute magnitude), with L, τ and the RMS in the title.
+pub fn fit(
+    path: &Path,
+    cfg: &Config,
+    lc: &crate::products::LightCurve,
+    obs: &crate::fit::Observation,
+    b: &crate::fit::Evaluation,
+) -> Result<()> {
+    let model: Vec<(f64, f64)> = (0..lc.time_s.len())
+        .filter(|&i| lc.abs_mag[i] < crate::products::DARK_MAG)
+        .map(|i| (lc.abs_mag[i], lc.height_m[i] / 1e3))
+        .collect();
+    let observed_pts: Vec<(f64, f64)> = obs.abs_mag.iter().zip(&obs.height_m).map(|(m, h)| (*m, h / 1e3)).collect();
+    line_chart(
+        path,
+        (cfg.products.plot_width_px, cfg.products.plot_height_px),
+        &format!("Fit: L = {:.3e} J/kg, tau = {:.4}, RMS = {:.3} mag", b.heat_of_ablation_J_kg, b.luminous_efficiency, b.rms_mag),
+        "absolute magnitude",
+        "height (km)",
+        &[
+            Series { name: "observed".into(), points: observed_pts, color: PALETTE[5], dots: true },
+            Series { name: "fitted".into(), points: model, color: PALETTE[1], dots: false },
+        ],
+        true,
+    )
+}

@@ -2,6 +2,7 @@
 
 pub mod aggregate;
 pub mod charts;
+pub mod entry;
 pub mod flow;
 pub mod maps;
 pub mod raster;

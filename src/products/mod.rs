@@ -275,7 +275,7 @@ pub fn compute(cfg: &Config, tracks: &[Track]) -> Products {
 }
 
 /// Writes the five product tables and their plots.
-pub fn write(run_dir: &Path, cfg: &Config, p: &Products, meta: &ArtifactMeta) -> Result<()> {
+pub fn write(run_dir: &Path, p: &Products, meta: &ArtifactMeta) -> Result<()> {
     let f = |v: &Vec<f64>| ColumnData::F64(v.clone());
     let lc = &p.lightcurve;
     write_named(
@@ -302,6 +302,5 @@ pub fn write(run_dir: &Path, cfg: &Config, p: &Products, meta: &ArtifactMeta) ->
     write_named(&run_dir.join(TRAIL.file), &TRAIL, named(&trail, &p.trail), meta)?;
     let mut wake = named(&["time_s", "height_m", "wake_length_m"], &p.wake.0);
     wake.push(("luminous_grains", ColumnData::U32(p.wake.1.clone())));
-    write_named(&run_dir.join(WAKE.file), &WAKE, wake, meta)?;
-    crate::plot::charts::products(run_dir, cfg, p)
+    write_named(&run_dir.join(WAKE.file), &WAKE, wake, meta)
 }

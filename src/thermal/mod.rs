@@ -11,6 +11,16 @@ pub fn environment_temperature(solar_constant_w_m2: f64, emissivity: f64) -> f64
     (solar_constant_w_m2 / (4.0 * emissivity * STEFAN_BOLTZMANN)).powf(0.25)
 }
 
+/// T_env of Eq. 12 for the config's solar constant and emissivity (K).
+pub fn environment_temperature_K(cfg: &crate::Config) -> f64 {
+    environment_temperature(cfg.radiation.solar_constant_W_m2, cfg.material.emissivity)
+}
+
+/// The grains' initial temperature: `thermal.initial_temperature_K`, else T_env.
+pub fn initial_temperature_K(cfg: &crate::Config) -> f64 {
+    cfg.thermal.initial_temperature_K.unwrap_or_else(|| environment_temperature_K(cfg))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -44,7 +44,7 @@ impl ThermalMaterial {
             specific_heat_J_kg_K: m.specific_heat_J_kg_K,
             density_kg_m3: m.grain_density_kg_m3,
             emissivity: m.emissivity,
-            environment_temperature_K: cfg.environment_temperature_K(),
+            environment_temperature_K: crate::thermal::environment_temperature_K(cfg),
             heat_of_ablation_J_kg: m.heat_of_ablation_J_kg,
             vapour: VapourLaw::new(m.condensation_coefficient, m.atomic_mass_u, m.boiling_temperature_K, m.heat_of_ablation_J_kg),
         }

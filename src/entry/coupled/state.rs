@@ -3,65 +3,15 @@
 //! frame, the mechanics' choice, counters, budgets and the record (history and
 //! handed-over grains).
 
-use super::super::Separated;
 use crate::config::Config;
 use crate::dem::system::{retain_by, Grains as DemGrains};
 use crate::flow::FreeStream;
 use crate::geometry::vec3::V3;
+use crate::io::records::Separated;
+pub use crate::io::records::{HistoryRow, WallTimes};
 use crate::radiation::ViewFactors;
 use crate::trajectory::frame::FollowingFrame;
 use serde::{Deserialize, Serialize};
-
-/// One row of `entry_history.parquet`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct HistoryRow {
-    pub time_s: f64,
-    pub height_m: f64,
-    pub speed_m_s: f64,
-    pub density_kg_m3: f64,
-    pub centre_m: V3,
-    pub deceleration_m_s2: f64,
-    pub porosity: f64,
-    pub radius_of_gyration_m: f64,
-    pub creep_speed_m_s: f64,
-    pub bonds: u32,
-    pub bonds_formed: u32,
-    pub bonds_broken: u32,
-    pub supercritical_collisions: u32,
-    pub yielding_contacts: u32,
-    pub largest_fragment_grains: u32,
-    pub fragments: u32,
-    pub grains_in_domain: u32,
-    pub rotation_frequency_Hz: f64,
-    pub temperature_min_K: f64,
-    pub temperature_mean_K: f64,
-    pub temperature_max_K: f64,
-    pub mass_lost_kg: f64,
-    pub rigid: bool,
-    pub flow_solutions: u32,
-    pub flow_rescalings: u32,
-    pub view_factor_solutions: u32,
-    pub wall: WallTimes,
-}
-
-/// Wall time per stage of the coupled step (s), cumulative; stamped by
-/// [`super::timer::Timer`].
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct WallTimes {
-    pub flow_s: f64,
-    pub view_factors_s: f64,
-    /// DEM steps, the DEM's set-up per transient, and the rigid-phase probes.
-    pub dem_s: f64,
-    pub rigid_s: f64,
-    pub heat_s: f64,
-    /// The per-grain loads: rescaled flow forces and the frame's fictitious force.
-    pub loads_s: f64,
-    /// Frame, history row, renewal check, re-base, hand-over, contact lists.
-    pub bookkeeping_s: f64,
-    /// Snapshots and checkpoints.
-    pub output_s: f64,
-    pub total_s: f64,
-}
 
 /// Energy and mass bookkeeping over the run.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -322,7 +272,7 @@ impl State {
     /// The state at the start from grain columns (positions in the moving
     /// frame, about the centre of mass).
     pub fn from_grains(cfg: &Config, id: &[u32], position: &[V3], radius: &[f64], mass: &[f64]) -> State {
-        let t0 = cfg.initial_temperature_K();
+        let t0 = crate::thermal::initial_temperature_K(cfg);
         let cp = cfg.material.specific_heat_J_kg_K;
         let front = position.iter().zip(radius).map(|(p, r)| -(p[0] - r)).fold(0.0, f64::max);
         let m0: f64 = mass.iter().sum();

@@ -2,9 +2,9 @@
 //! factors) for the aggregate of a run directory or for a single sphere, as
 //! the coupling loop of Sect. 3.3 computes it, usable on its own.
 
-use super::{projected_area, solve, sphere_area, FlowSolution, FreeStream};
 use crate::config::Config;
 use crate::error::{Error, Result};
+use crate::flow::{projected_area, solve, sphere_area, FlowSolution, FreeStream};
 use crate::geometry::grid::SphereGrid;
 use crate::io::schema::{GRAIN_LOADS, VIEW_FACTORS, VIEW_FACTOR_GRAINS};
 use crate::io::{write_named, ArtifactMeta, ColumnData};
@@ -90,17 +90,17 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
             (g.id, g.position, g.radius, Some(path))
         }
     };
-    let wall = req.wall_temperature_K.unwrap_or_else(|| cfg.initial_temperature_K());
+    let wall = req.wall_temperature_K.unwrap_or_else(|| crate::thermal::initial_temperature_K(cfg));
     let walls = vec![wall; ids.len()];
     let grid = SphereGrid::new(&centres, &radii);
     // "auto" picks by the Knudsen number; DSMC also reports its own statistics
-    let choice = super::choose_solver(&flow_cfg, &grid, &fs);
+    let choice = crate::flow::choose_solver(&flow_cfg, &grid, &fs);
     let requested = flow_cfg.solver;
     if requested == crate::config::FlowSolver::Auto {
         flow_cfg.solver = choice.solver;
     }
     let (sol, dsmc_stats) = if flow_cfg.solver == crate::config::FlowSolver::Dsmc {
-        let (s, st) = super::dsmc::Dsmc::from_config(&flow_cfg).solve(&grid, &walls, &fs)?;
+        let (s, st) = crate::flow::dsmc::Dsmc::from_config(&flow_cfg).solve(&grid, &walls, &fs)?;
         (s, Some(st))
     } else {
         (solve(&flow_cfg, &grid, &walls, &fs)?, None)
@@ -158,7 +158,7 @@ pub fn run(cfg: &Config, run_dir: &Path, req: &Request) -> Result<serde_json::Va
         out["dsmc"] = serde_json::to_value(st).expect("json");
     }
     if req.sphere_radius_m.is_some() {
-        let (d, h) = super::analytic::sphere_coefficients(&fs, wall);
+        let (d, h) = crate::flow::analytic::sphere_coefficients(&fs, wall);
         out["closed_form"] = json!({"drag_coefficient": d, "heat_transfer_coefficient": h});
     }
     if req.view_factors {
