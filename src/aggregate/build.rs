@@ -16,6 +16,7 @@ use crate::config::Config;
 use crate::dem::contact::{effective_modulus, equilibrium_overlap, reduced_radius};
 use crate::error::{Error, Result};
 use crate::geometry::hull::sphere_union_hull_volume;
+use crate::geometry::vec3::{distance, norm};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rstar::primitives::GeomWithData;
@@ -126,7 +127,7 @@ struct Builder<'a> {
 }
 
 fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    distance(*a, *b)
 }
 
 fn random_unit<R: rand::Rng>(rng: &mut R) -> [f64; 3] {
@@ -172,7 +173,7 @@ impl<'a> Builder<'a> {
                 let cj = self.pos[j];
                 let d_j = self.contact_distance(j, r_new);
                 let axis = [cj[0] - cp[0], cj[1] - cp[1], cj[2] - cp[2]];
-                let dd = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+                let dd = norm(axis);
                 if dd >= d_p + d_j || dd <= (d_p - d_j).abs() {
                     return None;
                 }
@@ -183,7 +184,7 @@ impl<'a> Builder<'a> {
                 let w0 = [c[0] - cp[0], c[1] - cp[1], c[2] - cp[2]];
                 let proj = w0[0] * e[0] + w0[1] * e[1] + w0[2] * e[2];
                 let mut w = [w0[0] - proj * e[0], w0[1] - proj * e[1], w0[2] - proj * e[2]];
-                let wn = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+                let wn = norm(w);
                 if wn < 1e-12 * d_p {
                     return None;
                 }

@@ -8,6 +8,7 @@ use super::contact::implicit::{relax_dampers, Body, DamperFactors};
 use super::contact::ringl_urbassek::{contact, normal_force_with, ContactLaw, ContactResult, Pair, PairConstants};
 use super::contact::{adhesion_force, equilibrium_overlap, reduced_radius};
 use crate::error::{Error, Result};
+use crate::geometry::vec3::norm;
 
 /// Relative energy gain over a collision that marks the step as unstable.
 pub const ENERGY_GAIN_LIMIT: f64 = 1e-3;
@@ -69,7 +70,7 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     let mut w = [[0.0; 3]; 2];
     let normal_speed = |x: &[[f64; 3]; 2], v: &[[f64; 3]; 2]| {
         let d = [x[1][0] - x[0][0], x[1][1] - x[0][1], x[1][2] - x[0][2]];
-        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let n = norm(d);
         ((v[0][0] - v[1][0]) * d[0] + (v[0][1] - v[1][1]) * d[1] + (v[0][2] - v[1][2]) * d[2]) / n
     };
     let vn_in = normal_speed(&x, &v);
@@ -110,7 +111,7 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     let factors = DamperFactors::new(law, &k_pair, (ri, rj), (1.0 / m[0], 1.0 / inertia[0]), (1.0 / m[1], 1.0 / inertia[1]), dt);
     let overlap_of = |x: &[[f64; 3]; 2]| {
         let d_vec = [x[1][0] - x[0][0], x[1][1] - x[0][1], x[1][2] - x[0][2]];
-        let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
+        let d = norm(d_vec);
         (d_vec, d, ri + rj - d)
     };
     // velocity change of each grain by the last friction step (implicit)

@@ -25,10 +25,11 @@
 use super::contact::implicit::{relax_dampers, Body, DamperFactors};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
+use crate::geometry::vec3::norm;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
-type V3 = [f64; 3];
+use crate::geometry::vec3::V3;
 
 /// Grain state, structure of arrays. A grain with `inv_mass` 0 does not move,
 /// one with `inv_inertia` 0 does not turn (for tests and fixtures).
@@ -1018,7 +1019,7 @@ impl Dem {
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&x[i], &x[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
-            let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
+            let d = norm(d_vec);
             let overlap = p.r_sum - d;
             if overlap <= 0.0 || d == 0.0 {
                 return 0;
@@ -1128,7 +1129,7 @@ impl Dem {
                 self.counters.steps,
                 self.time_s,
                 dt,
-                (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]).sqrt()
+                norm(rel)
             )));
         }
         if self.counters.steps.is_multiple_of(self.check_interval) {

@@ -20,8 +20,9 @@
 //! (`FlowSolution::rescaled`).
 
 use crate::config::Coupling;
+use crate::geometry::vec3::distance;
 
-type V3 = [f64; 3];
+use crate::geometry::vec3::V3;
 
 /// Why a new flow solution is needed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,9 +46,7 @@ pub fn displacement_std(from: &[V3], to: &[V3]) -> f64 {
     if n == 0 {
         return 0.0;
     }
-    let d: Vec<f64> = (0..n)
-        .map(|i| ((to[i][0] - from[i][0]).powi(2) + (to[i][1] - from[i][1]).powi(2) + (to[i][2] - from[i][2]).powi(2)).sqrt())
-        .collect();
+    let d: Vec<f64> = (0..n).map(|i| distance(to[i], from[i])).collect();
     let mean = d.iter().sum::<f64>() / n as f64;
     (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt()
 }

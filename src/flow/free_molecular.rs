@@ -25,6 +25,7 @@ use crate::config;
 use crate::constants::BOLTZMANN;
 use crate::error::Result;
 use crate::geometry::grid::{SphereGrid, NO_SPHERE};
+use crate::geometry::vec3::norm;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -120,7 +121,7 @@ impl FreeMolecular {
                 let mut skip = NO_SPHERE;
                 let mut bounces = 0u32;
                 loop {
-                    let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    let speed = norm(v);
                     let d = [v[0] / speed, v[1] / speed, v[2] / speed];
                     let Some(h) = grid.first_hit(o, d, skip) else { break };
                     if bounces >= self.max_reflections {
@@ -133,7 +134,7 @@ impl FreeMolecular {
                     let rg = grid.radius(h.sphere);
                     let p = [o[0] + h.t * d[0], o[1] + h.t * d[1], o[2] + h.t * d[2]];
                     let q = [p[0] - cg[0], p[1] - cg[1], p[2] - cg[2]];
-                    let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                    let ql = norm(q);
                     let nrm = [q[0] / ql, q[1] / ql, q[2] / ql];
                     // tally: what came in, minus the expectation of what the wall re-emits
                     let (tally, v_out, e_rot_out) = diffuse_reemission(v, e_rot, nrm, sigma_wall[g], &mut rng);

@@ -26,10 +26,7 @@ pub struct Hit {
 /// No sphere to skip.
 pub const NO_SPHERE: u32 = u32::MAX;
 
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+use super::vec3::dot;
 
 /// Entry distance of a ray (origin `o`, unit direction `d`) into a sphere, by
 /// the rules of the module documentation; `None` for a miss.

@@ -1,6 +1,7 @@
 //! Convex hulls (parry3d's quickhull) and the convex hull of a union of spheres, which defines
 //! the porosity of an aggregate (Sect. 2.3).
 
+use super::vec3::{distance, norm};
 use std::f64::consts::PI;
 
 /// Volume of the convex hull of a point set (m³). `None` if the points span no volume.
@@ -46,7 +47,7 @@ pub fn hull_with_facets(points: &[[f64; 3]]) -> Option<Hull> {
         let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let e2 = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
         let mut nrm = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
-        let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
+        let len = norm(nrm);
         if len == 0.0 {
             continue;
         }
@@ -103,7 +104,7 @@ pub fn sphere_union_hull_volume(centres: &[[f64; 3]], radii: &[f64], directions:
             let r_in = h.planes.iter().map(|(nrm, o)| -(nrm[0] * c[0] + nrm[1] * c[1] + nrm[2] * c[2] + o)).fold(f64::INFINITY, f64::min);
             if r_in.is_finite() && r_in > 0.0 {
                 candidates.retain(|&i| {
-                    let d = ((centres[i][0] - c[0]).powi(2) + (centres[i][1] - c[1]).powi(2) + (centres[i][2] - c[2]).powi(2)).sqrt();
+                    let d = distance(centres[i], c);
                     d + radii[i] >= r_in + r_min
                 });
             }
@@ -152,7 +153,7 @@ mod tests {
         let h = hull_with_facets(&pts).unwrap();
         assert!(h.planes.len() >= 4);
         for (n, o) in &h.planes {
-            assert!(((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs() < 1e-12);
+            assert!((norm(n) - 1.0).abs() < 1e-12);
             let dist: Vec<f64> = pts.iter().map(|p| n[0] * p[0] + n[1] * p[1] + n[2] * p[2] + o).collect();
             assert!(dist.iter().all(|&d| d < 1e-12), "a point outside a facet plane");
             assert!(dist.iter().filter(|d| d.abs() < 1e-12).count() >= 3);

@@ -1,5 +1,6 @@
 //! Pairs of touching spheres (uniform cell grid) and connected pieces.
 
+use super::vec3::distance;
 use std::collections::HashMap;
 
 /// All pairs (i < j) whose spheres overlap, with the overlap δ_ij of Eq. 4 (m).
@@ -28,7 +29,7 @@ pub fn contacts(centres: &[[f64; 3]], radii: &[f64]) -> Vec<(u32, u32, f64)> {
                                 continue;
                             }
                             let q = &centres[j];
-                            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+                            let d = distance(*p, *q);
                             let overlap = radii[i] + radii[j] - d;
                             if overlap > 0.0 {
                                 out.push((i as u32, j as u32, overlap));

@@ -1,5 +1,8 @@
-//! 3-vectors and row-major 3×3 matrices as plain arrays: the few operations
-//! the rigid body and the frames share.
+//! 3-vectors and row-major 3×3 matrices as plain arrays (`[f64; 3]` has the
+//! layout of nalgebra's `Vector3<f64>`): the storage of every per-grain column
+//! and the inlined operations of the hot loops (contact kernel, ray tracing,
+//! molecule moves). Outside them the small linear algebra is nalgebra's (the
+//! rigid body's inertia, `SymmetricEigen` and `UnitQuaternion`).
 
 pub type V3 = [f64; 3];
 /// Row-major 3×3 matrix.
@@ -46,4 +49,34 @@ pub fn dot(a: V3, b: V3) -> f64 {
 #[inline]
 pub fn cross(a: V3, b: V3) -> V3 {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+/// a + b.
+#[inline]
+pub fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// a − b.
+#[inline]
+pub fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// s a.
+#[inline]
+pub fn scale(a: V3, s: f64) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+
+/// |a|.
+#[inline]
+pub fn norm(a: V3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// |a − b|.
+#[inline]
+pub fn distance(a: V3, b: V3) -> f64 {
+    norm(sub(a, b))
 }

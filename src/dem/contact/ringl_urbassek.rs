@@ -11,32 +11,7 @@
 
 use super::{adhesion_force, reduced_radius};
 
-type V3 = [f64; 3];
-
-#[inline]
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-#[inline]
-fn scale(a: V3, s: f64) -> V3 {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-#[inline]
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-fn add(a: V3, b: V3) -> V3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-#[inline]
-fn norm(a: V3) -> f64 {
-    dot(a, a).sqrt()
-}
+use crate::geometry::vec3::{add, cross, dot, norm, scale, sub, V3};
 
 /// Material and damping constants of the contact law.
 #[derive(Debug, Clone, Copy, PartialEq)]

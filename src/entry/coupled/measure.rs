@@ -4,6 +4,7 @@
 
 use crate::dem::rigid::RigidBody;
 use crate::dem::system::Grains as DemGrains;
+use crate::geometry::vec3::distance;
 use crate::geometry::vec3::{cross, V3};
 use std::f64::consts::PI;
 
@@ -103,7 +104,7 @@ pub fn deformation(position: &[V3], mass: &[f64], reference: &[f64]) -> f64 {
 
 pub fn centre_distances(position: &[V3], mass: &[f64]) -> Vec<f64> {
     let c = centre_of_mass(position, mass, None);
-    position.iter().map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt()).collect()
+    position.iter().map(|p| distance(*p, c)).collect()
 }
 
 pub fn centre_of_mass(position: &[V3], mass: &[f64], subset: Option<&[bool]>) -> V3 {

@@ -44,6 +44,7 @@ use crate::dem::system::touching_pairs;
 use crate::error::{Error, Result};
 use crate::flow::FreeStream;
 use crate::geometry::grid::SphereGrid;
+use crate::geometry::vec3::norm;
 use crate::geometry::vec3::{mat_t_vec, V3};
 use crate::thermal::network::{self, contact_conductance, Couplings, ThermalGrains, ThermalMaterial};
 use crate::trajectory::frame::FollowingFrame;
@@ -99,7 +100,7 @@ impl Setup {
     fn free_stream(&self, frame: &FollowingFrame) -> (f64, FreeStream) {
         let h = self.earth.height(&frame.origin_m);
         let v = frame.velocity_m_s;
-        let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let speed = norm(v);
         (h, FreeStream::from_air(&self.atmosphere.state(h), speed))
     }
 
@@ -275,11 +276,11 @@ fn record(
             state.record.porosity = porosity(&p, &r);
         }
     }
-    let omega = (rot[0] * rot[0] + rot[1] * rot[1] + rot[2] * rot[2]).sqrt();
+    let omega = norm(rot);
     state.flow.rotation_since_solution_rad += omega * dt;
     let (t_min, t_mean, t_max) = temperature_stats(g.body.mass.as_slice(), &g.temperature);
     let v = state.frame.velocity_m_s;
-    let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let speed = norm(v);
     let row = HistoryRow {
         time_s: state.time_s,
         height_m: h,
@@ -320,7 +321,7 @@ fn transient_ends(setup: &Setup, state: &mut State, mech: &dyn Mechanics, fragme
     let cfg = &setup.cfg;
     let flow = &mut state.flow;
     let v = state.frame.velocity_m_s;
-    let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let speed = norm(v);
     let at = AtSolution {
         positions_m: std::mem::take(&mut flow.solved_positions),
         density_kg_m3: flow.rescaled_to.density(),

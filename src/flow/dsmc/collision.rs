@@ -5,6 +5,7 @@
 //! relaxation rates, conservation) are in `tests/dsmc.rs`.
 
 use crate::constants::BOLTZMANN;
+use crate::geometry::vec3::distance;
 use rand::{Rng, RngExt};
 use std::f64::consts::PI;
 
@@ -164,7 +165,7 @@ pub fn ntc_cell<R: Rng + ?Sized>(
         }
         out.candidates += 1;
         let (va, vb) = (molecules[i].velocity, molecules[j].velocity);
-        let g = ((va[0] - vb[0]).powi(2) + (va[1] - vb[1]).powi(2) + (va[2] - vb[2]).powi(2)).sqrt();
+        let g = distance(va, vb);
         if g == 0.0 {
             continue;
         }

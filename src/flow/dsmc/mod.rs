@@ -30,6 +30,7 @@ use crate::config;
 use crate::constants::BOLTZMANN;
 use crate::error::{Error, Result};
 use crate::geometry::grid::{SphereGrid, NO_SPHERE};
+use crate::geometry::vec3::norm;
 use collision::{ntc_cell, sigma_g_max_guess, Molecule, Vhs};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -234,7 +235,7 @@ impl Dsmc {
             let mut bounces = 0;
             loop {
                 let v = p.m.velocity;
-                let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                let speed = norm(v);
                 if speed == 0.0 {
                     return true;
                 }
@@ -247,7 +248,7 @@ impl Dsmc {
                         let cg = grid.centre(hit.sphere);
                         let rg = grid.radius(hit.sphere);
                         let q = [p.x[0] + hit.t * d[0] - cg[0], p.x[1] + hit.t * d[1] - cg[1], p.x[2] + hit.t * d[2] - cg[2]];
-                        let ql = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                        let ql = norm(q);
                         let nrm = [q[0] / ql, q[1] / ql, q[2] / ql];
                         let (tally, v_out, e_out) = diffuse_reemission(v, p.m.rotational_energy_J / sp.mass_kg, nrm, sigma_wall[g], rng);
                         events.push((hit.sphere, tally));
