@@ -153,7 +153,7 @@ mod tests {
         let h = hull_with_facets(&pts).unwrap();
         assert!(h.planes.len() >= 4);
         for (n, o) in &h.planes {
-            assert!((norm(n) - 1.0).abs() < 1e-12);
+            assert!((norm(*n) - 1.0).abs() < 1e-12);
             let dist: Vec<f64> = pts.iter().map(|p| n[0] * p[0] + n[1] * p[1] + n[2] * p[2] + o).collect();
             assert!(dist.iter().all(|&d| d < 1e-12), "a point outside a facet plane");
             assert!(dist.iter().filter(|d| d.abs() < 1e-12).count() >= 3);
