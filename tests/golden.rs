@@ -1,7 +1,7 @@
 //! The golden reference of the coupled stage: the `small` scene's aggregate
-//! flown from 158 km (0.4 s of rigid flight with its flow solutions,
-//! rescalings, view factors, heat steps and six rigid probes, then 0.2 ms of
-//! DEM when the probe hands it over at 152.8 km, and the hand-over). Its
+//! flown from 158 km (0.5 s of rigid flight with its flow solutions,
+//! rescalings, view factors, heat steps and rigid probes, then 0.2 ms of DEM
+//! when the probe hands it over at 151.4 km, and the hand-over). Its
 //! `aggregate.parquet`, `separated.parquet` and `entry_history.parquet` are
 //! committed in tests/golden/small_158km/ (15 s of wall time to make). A
 //! change that means to alter no physics (a refactor) must leave them
@@ -12,6 +12,12 @@
 //! for bit; the slack is for a libm that rounds a last bit differently). A
 //! column the new run has and the reference lacks is reported, not failed:
 //! adding a column is allowed, and re-blessing adds it.
+//!
+//! A change of rounding anywhere before a renewal decision (the rotation
+//! condition, the probe) moves the whole run onto another path as valid as
+//! the first (other Monte Carlo noise): such a change cannot pass this test
+//! and is judged against the seed-to-seed spread instead (docs/validation.md,
+//! "The golden run and the coupled stage's sensitivity to round-off").
 //!
 //! Re-bless after a change that alters the physics on purpose, and say so in
 //! the commit: `DUSTBALL_BLESS=1 cargo test --release --test golden`.

@@ -75,7 +75,7 @@ fn free_rotation_conserves_angular_momentum_exactly_and_energy_to_second_order()
     let w = [150.0, 300.0, -80.0];
     let iw = {
         // L = I ω with I from the principal frame
-        let r = b.rotation;
+        let r = b.rotation_matrix();
         let body = [
             r[0][0] * w[0] + r[1][0] * w[1] + r[2][0] * w[2],
             r[0][1] * w[0] + r[1][1] * w[1] + r[2][1] * w[2],
@@ -123,7 +123,8 @@ fn constant_force_and_torque_about_a_principal_axis_integrate_exactly() {
     // the axis of the largest moment: rotation about it is stable (about the
     // middle one, round-off grows: the tennis-racket instability)
     let a = (0..3).max_by(|&x, &y| b.inertia[x].total_cmp(&b.inertia[y])).unwrap();
-    let axis = [b.rotation[0][a], b.rotation[1][a], b.rotation[2][a]];
+    let m = b.rotation_matrix();
+    let axis = [m[0][a], m[1][a], m[2][a]];
     // ω dt stays below 0.1 rad (a step the coupled stage would take)
     let tau = 0.08 * b.inertia[a] / 1e-3;
     let f = [2e-6, 0.0, -1e-6];

@@ -14,66 +14,23 @@
 use super::system::Grains;
 
 pub use crate::geometry::vec3::M3;
-use crate::geometry::vec3::{cross, mat_mul, mat_t_vec, mat_vec, V3};
+use crate::geometry::vec3::{cross, V3};
+use nalgebra::{Matrix3, SymmetricEigen, UnitQuaternion, Vector3};
 
-/// The nearest-to-hand orthonormal matrix: Gram–Schmidt on the columns.
-fn orthonormalized(m: &M3) -> M3 {
-    let col = |k: usize| [m[0][k], m[1][k], m[2][k]];
-    let unit = |v: V3| {
-        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        [v[0] / l, v[1] / l, v[2] / l]
-    };
-    let a = unit(col(0));
-    let b0 = col(1);
-    let d = a[0] * b0[0] + a[1] * b0[1] + a[2] * b0[2];
-    let b = unit([b0[0] - d * a[0], b0[1] - d * a[1], b0[2] - d * a[2]]);
-    let c = cross(a, b);
-    [[a[0], b[0], c[0]], [a[1], b[1], c[1]], [a[2], b[2], c[2]]]
+fn v(a: V3) -> Vector3<f64> {
+    Vector3::from(a)
 }
 
-/// Rotation by angle θ about coordinate axis k.
-fn axis_rotation(k: usize, theta: f64) -> M3 {
-    let (s, c) = theta.sin_cos();
-    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-    let mut m = [[0.0; 3]; 3];
-    m[k][k] = 1.0;
-    m[a][a] = c;
-    m[a][b] = -s;
-    m[b][a] = s;
-    m[b][b] = c;
-    m
+fn arr(a: Vector3<f64>) -> V3 {
+    [a.x, a.y, a.z]
 }
 
-/// Eigenvalues and eigenvectors (columns) of a symmetric 3×3 matrix (cyclic Jacobi).
-pub fn symmetric_eigen(mut a: M3) -> (V3, M3) {
-    let mut v: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    for _ in 0..100 {
-        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
-        let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
-        if off <= 1e-15 * scale {
-            break;
-        }
-        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            if a[p][q] == 0.0 {
-                continue;
-            }
-            let theta = 0.5 * (a[q][q] - a[p][p]) / a[p][q];
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
-            let c = 1.0 / (t * t + 1.0).sqrt();
-            let s = t * c;
-            // A ← Jᵀ A J with J the rotation in the (p, q) plane
-            let mut j: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-            j[p][p] = c;
-            j[q][q] = c;
-            j[p][q] = s;
-            j[q][p] = -s;
-            let jt = [[j[0][0], j[1][0], j[2][0]], [j[0][1], j[1][1], j[2][1]], [j[0][2], j[1][2], j[2][2]]];
-            a = mat_mul(&jt, &mat_mul(&a, &j));
-            v = mat_mul(&v, &j);
-        }
-    }
-    ([a[0][0], a[1][1], a[2][2]], v)
+/// Eigenvalues and eigenvectors (columns) of a symmetric 3×3 matrix
+/// (nalgebra's `SymmetricEigen`).
+pub fn symmetric_eigen(a: M3) -> (V3, M3) {
+    let e = SymmetricEigen::new(Matrix3::from_fn(|i, j| a[i][j]));
+    let m = e.eigenvectors;
+    (arr(e.eigenvalues), [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]])
 }
 
 /// The aggregate as a rigid body.
@@ -82,14 +39,14 @@ pub struct RigidBody {
     pub mass_kg: f64,
     pub centre_m: V3,
     pub velocity_m_s: V3,
-    /// Body → space rotation (columns: the principal axes in space).
-    pub rotation: M3,
+    /// Body → space rotation (the principal axes in space are its columns).
+    pub rotation: UnitQuaternion<f64>,
     /// Angular momentum about the centre of mass, space frame (kg m² s⁻¹).
     pub angular_momentum: V3,
     /// Principal moments of inertia (kg m²).
     pub inertia: V3,
     /// Grain centres in the body frame (m).
-    body_positions: Vec<V3>,
+    body_positions: Vec<Vector3<f64>>,
 }
 
 impl RigidBody {
@@ -124,57 +81,58 @@ impl RigidBody {
                 l[k] += g.mass[i] * rv[k] + own * g.angular_velocity[i][k];
             }
         }
-        let (inertia, mut axes) = symmetric_eigen(tensor);
+        let eigen = SymmetricEigen::new(Matrix3::from_fn(|a, b| tensor[a][b]));
+        let mut axes = eigen.eigenvectors;
         // a proper rotation (det = +1)
-        let det = axes[0][0] * (axes[1][1] * axes[2][2] - axes[1][2] * axes[2][1])
-            - axes[0][1] * (axes[1][0] * axes[2][2] - axes[1][2] * axes[2][0])
-            + axes[0][2] * (axes[1][0] * axes[2][1] - axes[1][1] * axes[2][0]);
-        if det < 0.0 {
-            for row in axes.iter_mut() {
-                row[2] = -row[2];
-            }
+        if axes.determinant() < 0.0 {
+            axes.set_column(2, &(-axes.column(2)));
         }
-        let body_positions = g.position.iter().map(|x| mat_t_vec(&axes, [x[0] - com[0], x[1] - com[1], x[2] - com[2]])).collect();
+        let rotation = UnitQuaternion::from_matrix(&axes);
+        let r_t = rotation.to_rotation_matrix().transpose();
+        let body_positions = g.position.iter().map(|x| r_t * (v(*x) - v(com))).collect();
         RigidBody {
             mass_kg: mass,
             centre_m: com,
             velocity_m_s: [p[0] / mass, p[1] / mass, p[2] / mass],
-            rotation: axes,
+            rotation,
             angular_momentum: l,
-            inertia,
+            inertia: arr(eigen.eigenvalues),
             body_positions,
         }
     }
 
     /// Angular velocity, space frame (s⁻¹).
     pub fn angular_velocity(&self) -> V3 {
-        let pi = mat_t_vec(&self.rotation, self.angular_momentum);
-        mat_vec(&self.rotation, [pi[0] / self.inertia[0], pi[1] / self.inertia[1], pi[2] / self.inertia[2]])
+        let pi = self.rotation.inverse_transform_vector(&v(self.angular_momentum));
+        arr(self.rotation * pi.component_div(&v(self.inertia)))
+    }
+
+    /// The body → space rotation as a matrix (columns: the principal axes in space).
+    pub fn rotation_matrix(&self) -> M3 {
+        let m = self.rotation.to_rotation_matrix();
+        let m = m.matrix();
+        [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]]
     }
 
     /// Translational plus rotational kinetic energy (J).
     pub fn kinetic_energy(&self) -> f64 {
-        let v = self.velocity_m_s;
-        let pi = mat_t_vec(&self.rotation, self.angular_momentum);
-        0.5 * self.mass_kg * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            + 0.5 * (pi[0] * pi[0] / self.inertia[0] + pi[1] * pi[1] / self.inertia[1] + pi[2] * pi[2] / self.inertia[2])
+        let pi = self.rotation.inverse_transform_vector(&v(self.angular_momentum));
+        0.5 * self.mass_kg * v(self.velocity_m_s).norm_squared() + 0.5 * pi.component_mul(&pi).component_div(&v(self.inertia)).sum()
     }
 
     /// Total force and torque about the centre of mass of per-grain forces
     /// applied at the grain centres (the paper neglects the aerodynamic moment
     /// of each grain).
     pub fn loads(&self, force_N: &[V3]) -> (V3, V3) {
-        let mut f = [0.0; 3];
-        let mut t = [0.0; 3];
+        let r = self.rotation.to_rotation_matrix();
+        let mut f = Vector3::zeros();
+        let mut t = Vector3::zeros();
         for (b, fi) in self.body_positions.iter().zip(force_N) {
-            let r = mat_vec(&self.rotation, *b);
-            let c = cross(r, *fi);
-            for k in 0..3 {
-                f[k] += fi[k];
-                t[k] += c[k];
-            }
+            let fi = v(*fi);
+            f += fi;
+            t += (r * b).cross(&fi);
         }
-        (f, t)
+        (arr(f), arr(t))
     }
 
     /// One step of length dt under a force and torque held constant over it.
@@ -185,19 +143,18 @@ impl RigidBody {
             self.velocity_m_s[k] += 0.5 * dt * force_N[k] / self.mass_kg;
             self.angular_momentum[k] += 0.5 * dt * torque_N_m[k];
         }
-        // free rotation: exact rotations about the principal axes, symmetric order
-        let mut pi = mat_t_vec(&self.rotation, self.angular_momentum);
+        // free rotation: exact rotations about the principal axes, symmetric
+        // order; the body-frame momentum turns back with each
+        let mut pi = self.rotation.inverse_transform_vector(&v(self.angular_momentum));
         for (axis, frac) in [(0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)] {
             let theta = frac * dt * pi[axis] / self.inertia[axis];
-            // the body turns by θ about its axis; the body-frame momentum turns back
-            let r = axis_rotation(axis, theta);
-            self.rotation = mat_mul(&self.rotation, &r);
-            pi = mat_t_vec(&r, pi);
+            let r = UnitQuaternion::from_axis_angle(&Vector3::ith_axis(axis), theta);
+            self.rotation *= r;
+            pi = r.inverse_transform_vector(&pi);
         }
-        // L is invariant in free rotation: keep it (exactly conserved), and keep
-        // the rotation orthonormal (Gram–Schmidt on its columns)
-        let _ = pi;
-        self.rotation = orthonormalized(&self.rotation);
+        // L is invariant in free rotation: it is kept (exactly conserved); the
+        // quaternion is kept of unit length
+        self.rotation.renormalize();
         for k in 0..3 {
             self.angular_momentum[k] += 0.5 * dt * torque_N_m[k];
         }
@@ -205,21 +162,20 @@ impl RigidBody {
 
     /// Grain centre i in space (m).
     pub fn grain_position(&self, i: usize) -> V3 {
-        let r = mat_vec(&self.rotation, self.body_positions[i]);
-        [self.centre_m[0] + r[0], self.centre_m[1] + r[1], self.centre_m[2] + r[2]]
+        arr(v(self.centre_m) + self.rotation * self.body_positions[i])
     }
 
     /// Writes the rigid motion into the grains: positions, velocities
     /// v = V + ω × r and angular velocities ω.
     pub fn write_grains(&self, g: &mut Grains) {
-        let w = self.angular_velocity();
+        let w = v(self.angular_velocity());
+        let (c, vc) = (v(self.centre_m), v(self.velocity_m_s));
+        let m = self.rotation.to_rotation_matrix();
         for i in 0..g.len() {
-            let x = self.grain_position(i);
-            let r = [x[0] - self.centre_m[0], x[1] - self.centre_m[1], x[2] - self.centre_m[2]];
-            let wr = cross(w, r);
-            g.position[i] = x;
-            g.velocity[i] = [self.velocity_m_s[0] + wr[0], self.velocity_m_s[1] + wr[1], self.velocity_m_s[2] + wr[2]];
-            g.angular_velocity[i] = w;
+            let r = m * self.body_positions[i];
+            g.position[i] = arr(c + r);
+            g.velocity[i] = arr(vc + w.cross(&r));
+            g.angular_velocity[i] = arr(w);
         }
     }
 }
