@@ -12,7 +12,7 @@ BIN := target/release
 CFG := --config $(CONFIG) --scene $(SCENE)
 SETS ?=
 OBSERVED ?= data/observations/$(SCENE)_synthetic.csv
-STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-flow dustball-collide dustball-config dustball-bench
+STAGES := dustball-aggregate dustball-entry dustball-ablate dustball-fit dustball-flow dustball-collide dustball-config dustball-bench dustball-validate dustball-tools
 HEIGHT_M ?= 120e3
 FLOW_ARGS ?=
 
@@ -92,10 +92,11 @@ bench: build
 	$(BIN)/dustball-bench $(CFG) ablation-accuracy
 	$(MAKE) ablate SCENE=draconid96 SETS='--set entry.mode="instant-breakup"'
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 --run-dir runs/draconid96 ablation
-	$(BIN)/dustball-bench $(CFG) sticking
+	$(BIN)/dustball-validate $(CFG) sticking
 	$(BIN)/dustball-bench $(CFG) collide-timestep
 	$(BIN)/dustball-bench --config $(CONFIG) dem
-	$(BIN)/dustball-bench $(CFG) flow-validation
+	$(BIN)/dustball-bench --config $(CONFIG) kernels
+	$(BIN)/dustball-validate $(CFG) flow-validation
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 flow
 	$(BIN)/dustball-bench --config $(CONFIG) --scene draconid96 view-factors --rays 1000,10000
 	$(MAKE) aggregate

@@ -273,7 +273,7 @@ fn auto_chooses_by_the_knudsen_number_of_the_meteoroid() {
 
 /// The coefficient of the "auto" error estimate against its source: the
 /// DSMC−free-molecular drag differences measured on a sphere and tabulated in
-/// docs/validation.md (M = 4, 6 and 22.7; `dustball-bench dsmc-validation`).
+/// docs/validation.md (M = 4, 6 and 22.7; `dustball-bench dsmc-sphere`).
 /// Over 1 ≤ Kn ≤ 10, where "auto" switches, Kn × |ΔC_D/C_D| must stay below
 /// the coefficient at every measured point, and the coefficient must not be
 /// a loose bound (at most 1.5 times the largest measured value).

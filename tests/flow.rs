@@ -280,7 +280,7 @@ fn loads_rescale_exactly_with_density_and_with_speed_at_fixed_speed_ratio() {
 
 /// Two spheres in line: the rear one's drag over the isolated sphere's, at
 /// the gaps of the table in docs/validation.md ("Two equal spheres", 2e6
-/// molecules, `dustball-bench flow-validation`). Those values are this
+/// molecules, `dustball-validate flow-validation`). Those values are this
 /// solver's own earlier measurement, so this is a regression check of the
 /// documented figures (another seed and molecule count, within 4σ of both
 /// errors), plus the physics that needs no table: the front sphere is

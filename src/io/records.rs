@@ -76,7 +76,7 @@ pub struct WallTimes {
     pub heat_s: f64,
     /// The per-grain loads: rescaled flow forces and the frame's fictitious force.
     pub loads_s: f64,
-    /// Frame, history row, renewal check, re-base, hand-over, contact lists.
+    /// Frame, history row, porosity and other measurements, renewal check, re-base, hand-over.
     pub bookkeeping_s: f64,
     /// Snapshots and checkpoints.
     pub output_s: f64,

@@ -127,7 +127,7 @@ pub const ENTRY_HISTORY: TableSchema = TableSchema {
         col("wall_rigid_s", DType::F64, "s", "wall time in the rigid body so far"),
         col("wall_heat_s", DType::F64, "s", "wall time in the heat balance so far"),
         derived("wall_loads_s", DType::F64, "s", "wall time in the per-grain loads so far"),
-        derived("wall_bookkeeping_s", DType::F64, "s", "wall time in the frame, history, renewal checks, re-bases and hand-overs so far"),
+        derived("wall_bookkeeping_s", DType::F64, "s", "wall time in the frame, history, porosity and other measurements, renewal checks, re-bases and hand-overs so far"),
         derived("wall_output_s", DType::F64, "s", "wall time in snapshots and checkpoints so far"),
         col("wall_total_s", DType::F64, "s", "wall time of the stage so far"),
     ],

@@ -9,7 +9,7 @@ from conftest import ROOT, stage
 
 
 def test_table_matches_pymsis():
-    out = json.loads(stage("dustball-bench", "--config", ROOT / "pipeline.toml", "atmosphere").stdout)
+    out = json.loads(stage("dustball-validate", "--config", ROOT / "pipeline.toml", "atmosphere").stdout)
     h = np.array([r["height_m"] for r in out["rows"]])
     rho = np.array([r["density_kg_m3"] for r in out["rows"]])
     n2 = np.array([r["n2_number_density_m3"] for r in out["rows"]])

@@ -11,7 +11,7 @@ use crate::config::Mechanics as Choice;
 use crate::dem::rigid::RigidBody;
 use crate::dem::system::{touching_pairs, Counters, Dem, Grains as DemGrains};
 use crate::error::Result;
-use crate::geometry::vec3::{mat_t_vec, V3};
+use crate::geometry::vec3::V3;
 
 /// A contact: (i, j, overlap δ in m, reduced radius in m).
 pub type Contact = (u32, u32, f64, f64);
@@ -223,22 +223,9 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     // start from the rigid motion
     let rb = RigidBody::from_grains(&g);
     rb.write_grains(&mut g);
-    let kf = state.flow.load_factors().0;
-    let mut f_tot = [0.0; 3];
-    let m: f64 = state.grains.mass().iter().sum();
-    for f in &state.flow.force_N {
-        for k in 0..3 {
-            f_tot[k] += kf * f[k];
-        }
-    }
-    let mut fr = state.frame;
-    let (_, g_earth) = setup.earth.height_and_gravity(&fr.origin_m);
-    fr.set_acceleration(mat_t_vec(&fr.axes, f_tot), m, g_earth);
-    for i in 0..g.len() {
-        let fict = fr.fictitious_force(g.mass[i], g_earth);
-        let f = state.flow.force_N[i];
-        g.external_force[i] = [kf * f[0] + fict[0], kf * f[1] + fict[1], kf * f[2] + fict[2]];
-    }
+    // the loads of the transient, on every grain (the probe runs on one piece)
+    let mut frame = state.frame;
+    (g.external_force, _) = super::frame_loads(setup, &mut frame, &state.grains, &state.flow, |_| true, state.flow.load_factors().0);
     let mut dem = Dem::new(setup.law, g, cfg.dem.time_step_s, setup.sticking_speed_m_s);
     let c0 = dem.counters;
     dem.run(cfg.coupling.rigid_probe_steps)?;

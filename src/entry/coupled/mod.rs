@@ -224,18 +224,29 @@ fn transient(setup: &Setup, state: &mut State, timer: &mut Timer, hooks: &mut Ho
 /// frame's acceleration; returns the loads and the largest fragment's
 /// aerodynamic acceleration (Earth-fixed, m/s²).
 fn loads(setup: &Setup, state: &mut State, labels: &[u32], kf: f64) -> (Vec<V3>, V3) {
-    let (g, flow) = (&state.grains, &state.flow);
+    frame_loads(setup, &mut state.frame, &state.grains, &state.flow, |i| labels[i] == 0, kf)
+}
+
+/// The loads on `grains` in `frame` (its acceleration set by the grains with
+/// `followed(i)`): the transient's step and the rigid-phase probe share it.
+pub(crate) fn frame_loads(
+    setup: &Setup,
+    frame: &mut FollowingFrame,
+    g: &GrainSet,
+    flow: &FlowCache,
+    followed: impl Fn(usize) -> bool,
+    kf: f64,
+) -> (Vec<V3>, V3) {
     let mut f_largest = [0.0; 3];
     let mut m_largest = 0.0;
     for i in 0..g.len() {
-        if labels[i] == 0 {
+        if followed(i) {
             m_largest += g.body.mass[i];
             for k in 0..3 {
                 f_largest[k] += kf * flow.force_N[i][k];
             }
         }
     }
-    let frame = &mut state.frame;
     let (_, g_earth) = setup.earth.height_and_gravity(&frame.origin_m);
     let f_earth = mat_t_vec(&frame.axes, f_largest);
     frame.set_acceleration(f_earth, m_largest, g_earth);
@@ -422,8 +433,15 @@ fn boundary(setup: &Setup, state: &mut State, timer: &mut Timer, hooks: &mut Hoo
         return Ok(true);
     }
 
-    flow_solve_or_rescale(setup, state, &fs, &labels)?;
+    let solved = flow_solve_or_rescale(setup, state, &fs)?;
     timer.stamp(Stage::Flow, &mut state.wall);
+    if solved {
+        // porosity of the largest fragment at each new geometry
+        let g = &state.grains;
+        let (p, r): (Vec<V3>, Vec<f64>) = (0..g.len()).filter(|&i| labels[i] == 0).map(|i| (g.body.position[i], g.radius[i])).unzip();
+        state.record.porosity = porosity(&p, &r);
+        timer.stamp(Stage::Bookkeeping, &mut state.wall);
+    }
 
     view_factors_if_deformed(setup, state);
     timer.stamp(Stage::ViewFactors, &mut state.wall);
@@ -463,12 +481,13 @@ fn rebase(state: &mut State, labels: &[u32]) {
     }
 }
 
-/// The flow: solved for a new geometry or free-stream temperature (and the
-/// largest fragment's porosity measured), else the last solution rescaled.
-fn flow_solve_or_rescale(setup: &Setup, state: &mut State, fs: &FreeStream, labels: &[u32]) -> Result<()> {
+/// The flow: solved for a new geometry or free-stream temperature, else the
+/// last solution rescaled. Returns whether it was solved.
+fn flow_solve_or_rescale(setup: &Setup, state: &mut State, fs: &FreeStream) -> Result<bool> {
     let g = &state.grains;
     let flow = &mut state.flow;
-    if flow.is_empty() || state.solve_pending {
+    let solve = flow.is_empty() || state.solve_pending;
+    if solve {
         let grid = SphereGrid::new(g.position(), &g.radius);
         let sol = crate::flow::solve_with(&*setup.flow, &grid, &g.temperature, fs)?;
         flow.force_N = sol.force_N;
@@ -477,14 +496,11 @@ fn flow_solve_or_rescale(setup: &Setup, state: &mut State, fs: &FreeStream, labe
         flow.solved_positions = g.position().to_vec();
         flow.rotation_since_solution_rad = 0.0;
         state.counts.flow_solutions += 1;
-        // porosity of the largest fragment at each new geometry
-        let (p, r): (Vec<V3>, Vec<f64>) = (0..g.len()).filter(|&i| labels[i] == 0).map(|i| (g.body.position[i], g.radius[i])).unzip();
-        state.record.porosity = porosity(&p, &r);
     } else {
         state.counts.rescalings += 1;
     }
     flow.rescaled_to = *fs;
-    Ok(())
+    Ok(solve)
 }
 
 /// The view factors, recomputed when the aggregate has deformed by more than
