@@ -95,3 +95,18 @@ fn the_small_scene_matches_its_golden_reference() {
     assert!(problems.is_empty(), "the run departs from tests/golden/small_158km:\n{}", problems.join("\n"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The rigid phase carries the porosity it was last measured at (a rigid
+/// rotation changes none; recomputing it at each flow solution only showed
+/// the hull's discretisation, up to 3e-5 between orientations), and the DEM
+/// measures it again.
+#[test]
+fn the_rigid_phase_carries_its_porosity() {
+    let h = table(&golden_dir().join("entry_history.parquet"));
+    let col = |n: &str| h.iter().find(|(c, _)| c == n).map(|(_, v)| v.clone()).unwrap();
+    let (p, rigid) = (col("porosity"), col("rigid"));
+    let first_dem = rigid.iter().position(|&r| r == 0.0).expect("the golden run reaches the DEM");
+    assert!(first_dem > 100 && p[0] > 0.85 && p[0] < 0.95, "{first_dem} rigid rows, porosity {}", p[0]);
+    assert!(p[..first_dem].iter().all(|&x| x == p[0]), "the rigid rows' porosity changed");
+    assert!(p[first_dem..].iter().any(|&x| x != p[0]), "the DEM rows never measured the porosity again");
+}

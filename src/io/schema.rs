@@ -101,7 +101,7 @@ pub const ENTRY_HISTORY: TableSchema = TableSchema {
         col("y_m", DType::F64, "m", "followed fragment's centre y (Earth-fixed)"),
         col("z_m", DType::F64, "m", "followed fragment's centre z (Earth-fixed, up)"),
         col("deceleration_m_s2", DType::F64, "m/s^2", "aerodynamic deceleration of the followed fragment"),
-        col("porosity", DType::F64, "", "porosity of the largest fragment (hull of the sphere union): at each flow solution, and every entry.porosity_interval_s while the DEM runs"),
+        col("porosity", DType::F64, "", "porosity of the largest fragment (hull of the sphere union): every entry.porosity_interval_s while the DEM runs, and at a flow solution after the arrangement changed (a rigid rotation carries the last value)"),
         col("radius_of_gyration_m", DType::F64, "m", "mass-weighted radius of gyration of the largest fragment about its centre of mass"),
         col("creep_speed_m_s", DType::F64, "m/s", "rms speed of the largest fragment's grains relative to its rigid motion (0 while rigid)"),
         col("bonds", DType::U32, "", "grain contacts now"),

@@ -173,6 +173,7 @@ fn transient(setup: &Setup, state: &mut State, timer: &mut Timer, hooks: &mut Ho
         mech.count(&mut state.counts, &counts0);
         if !rigid {
             state.dem_time_s += dt;
+            state.record.porosity_current = false;
             (labels, sizes) = fragments(state.len(), mech.contacts());
         }
         timer.stamp(mech.stage(), &mut state.wall);
@@ -283,8 +284,10 @@ fn record(
         // (stateless, so a resumed run measures at the same times)
         let every = entry.porosity_interval_s;
         if (state.time_s / every).floor() > ((state.time_s - dt) / every).floor() {
-            let (p, r): (Vec<V3>, Vec<f64>) = idx.iter().map(|&i| (g.body.position[i], g.body.radius[i])).unzip();
+            let (p, r): (Vec<V3>, Vec<f64>) = idx.iter().map(|&i| (g.body.position[i], g.radius[i])).unzip();
             state.record.porosity = porosity(&p, &r);
+            state.record.porosity_current = true;
+            state.record.porosity_mass_ablated_kg = state.budget.mass_ablated_kg;
         }
     }
     let omega = norm(rot);
@@ -435,11 +438,15 @@ fn boundary(setup: &Setup, state: &mut State, timer: &mut Timer, hooks: &mut Hoo
 
     let solved = flow_solve_or_rescale(setup, state, &fs)?;
     timer.stamp(Stage::Flow, &mut state.wall);
-    if solved {
-        // porosity of the largest fragment at each new geometry
+    let ablated = state.budget.mass_ablated_kg - state.record.porosity_mass_ablated_kg > 1e-6 * state.budget.initial_mass_kg;
+    if solved && (!state.record.porosity_current || ablated) {
+        // porosity of the largest fragment at a new geometry (not after a
+        // rigid rotation: it changes none)
         let g = &state.grains;
         let (p, r): (Vec<V3>, Vec<f64>) = (0..g.len()).filter(|&i| labels[i] == 0).map(|i| (g.body.position[i], g.radius[i])).unzip();
         state.record.porosity = porosity(&p, &r);
+        state.record.porosity_current = true;
+        state.record.porosity_mass_ablated_kg = state.budget.mass_ablated_kg;
         timer.stamp(Stage::Bookkeeping, &mut state.wall);
     }
 

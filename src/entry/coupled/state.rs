@@ -232,6 +232,14 @@ pub struct Record {
     pub snapshots: u32,
     /// The largest fragment's porosity, last measured.
     pub porosity: f64,
+    /// The last measurement is of the grains' arrangement as it is: no DEM
+    /// step or hand-over since (a rigid motion changes no porosity, so a flow
+    /// solve in the rigid phase need not measure it again) ...
+    pub porosity_current: bool,
+    /// ... and `budget.mass_ablated_kg` at that measurement (ablation changes
+    /// the porosity too: it is measured again once a millionth of the initial
+    /// mass has gone since).
+    pub porosity_mass_ablated_kg: f64,
 }
 
 /// The canonical state (what a checkpoint holds), at a flow-solution boundary.
@@ -333,6 +341,7 @@ impl State {
         }
         let keep: Vec<bool> = out.iter().map(|&o| !o).collect();
         self.radiation.retain(&keep);
+        self.record.porosity_current = false;
         self.grains.retain(&keep);
         self.flow.retain(&keep);
     }
