@@ -154,6 +154,42 @@ fn at_200_km_the_creep_grows_linearly_from_the_rigid_start() {
     assert_eq!(s.counts.bonds_broken, 0);
 }
 
+/// The probe's growth estimate (`coupling.rigid_max_deformation_m`, issue
+/// 18): the probe starts from the rigid motion, so its creep at 10 µs gives the
+/// rate at which the creep grows, and the DEM run from the same state grows at
+/// that rate (within a factor of 2 at 200 µs). With a tolerance of 1 µm the
+/// probe at 200 km refuses the rigid phase — it predicts far more over the
+/// 0.1 s rigid interval — although its creep speed alone would pass.
+#[test]
+fn the_probe_extrapolates_the_creep_growth_and_refuses_a_rigid_phase_that_would_deform() {
+    let mut cfg = small_config(1.5e-7, 200e3);
+    cfg.coupling.rigid_max_deformation_m = Some(1e-6);
+    cfg.entry.max_dem_time_s = Some(2e-4);
+    let s = run(&cfg);
+    let m = s.mechanics;
+    let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.dem.time_step_s;
+    assert!(m.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s, "the creep speed alone passes: {}", m.creep_speed_m_s);
+    assert!(m.predicted_deformation_m > 1e-6, "predicted {} m", m.predicted_deformation_m);
+    let expected =
+        dustball::entry::coupled::mechanics::predicted_deformation(m.creep_speed_m_s, probe_s, cfg.coupling.rigid_max_interval_s);
+    assert_eq!(m.predicted_deformation_m, expected);
+    assert!(!s.record.history[0].rigid, "the DEM runs from the first step");
+    assert_eq!(s.ending, Some(Ending::DemBudget));
+    // the DEM's creep grows at the probe's rate
+    let t0 = s.record.history[0].time_s - cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
+    let last = s.record.history.last().unwrap();
+    let rate_dem = last.creep_speed_m_s / (last.time_s - t0);
+    let rate_probe = m.creep_speed_m_s / probe_s;
+    eprintln!("creep growth: probe {rate_probe:e} m/s², DEM over {} s {rate_dem:e} m/s²", last.time_s - t0);
+    assert!((0.5..2.0).contains(&(rate_dem / rate_probe)), "probe {rate_probe:e}, DEM {rate_dem:e} m/s²");
+    // without the tolerance, the same state flies rigid (the issue's finding)
+    let mut old = cfg.clone();
+    old.coupling.rigid_max_deformation_m = None;
+    old.entry.min_height_m = 199.9e3;
+    let s = run(&old);
+    assert!(s.record.history.iter().all(|r| r.rigid));
+}
+
 /// A loose grain behind the aggregate, with more drag per mass, drifts
 /// downstream out of the domain: it is handed over then, in the Earth-fixed
 /// frame, and the count of grains in the domain never grows again.

@@ -495,6 +495,14 @@ pub struct Coupling {
     pub rigid_max_yielding_fraction: f64,
     /// Longest rigid flight before the next probe (s). Default 0.1.
     pub rigid_max_interval_s: f64,
+    /// Largest rms deformation the rigid phase may neglect until its next
+    /// probe (m). The probe starts from the rigid motion, so its creep grows
+    /// from zero; extrapolated at that growth over `rigid_max_interval_s`
+    /// (creep T + ½ a T², a = creep at the probe's end / the probe's length)
+    /// it predicts the non-rigid displacement the rigid phase would miss
+    /// (docs/model.md). Default none: the creep-speed test alone (issue 18
+    /// measures what that misses at 200 km).
+    pub rigid_max_deformation_m: Option<f64>,
     /// Rms change of the grains' distances to the centre of mass since the last view factors that asks
     /// for new ones (m). Default 20e-6.
     pub view_factor_deformation_m: f64,
@@ -515,6 +523,7 @@ impl Default for Coupling {
             rigid_creep_speed_m_s: 5e-5,
             rigid_max_yielding_fraction: 0.5,
             rigid_max_interval_s: 0.1,
+            rigid_max_deformation_m: None,
             view_factor_deformation_m: 20e-6,
         }
     }

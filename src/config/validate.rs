@@ -240,6 +240,9 @@ impl Config {
         positive("coupling.transient_step_s", c.transient_step_s)?;
         positive("coupling.rigid_creep_speed_m_s", c.rigid_creep_speed_m_s)?;
         positive("coupling.rigid_max_interval_s", c.rigid_max_interval_s)?;
+        if let Some(d) = c.rigid_max_deformation_m {
+            positive("coupling.rigid_max_deformation_m", d)?;
+        }
         within("coupling.rigid_max_yielding_fraction", c.rigid_max_yielding_fraction, 0.0, 1.0, true, true)?;
         positive("coupling.view_factor_deformation_m", c.view_factor_deformation_m)?;
         if c.dem_steps_per_transient_step == 0 {

@@ -109,6 +109,8 @@ pub struct CoupledSummary {
     /// Creep speed the last rigid-body probe measured (m/s).
     pub last_probe_creep_speed_m_s: f64,
     pub last_probe_yielding_fraction: f64,
+    /// The rms deformation the last probe predicts over `coupling.rigid_max_interval_s` (m).
+    pub last_probe_predicted_deformation_m: f64,
     pub bonds_broken: u64,
     pub snapshots: u32,
     pub initial_mass_kg: f64,
@@ -257,6 +259,7 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         rigid_probes: s.counts.probes,
         last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
         last_probe_yielding_fraction: s.mechanics.probe_yielding_fraction,
+        last_probe_predicted_deformation_m: s.mechanics.predicted_deformation_m,
         bonds_broken: s.counts.bonds_broken,
         snapshots: s.record.snapshots,
         initial_mass_kg: b.initial_mass_kg,

@@ -15,7 +15,7 @@ HISTORY = {
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
     "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "flow_solutions": U32, "flow_rescalings": U32,
     "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
-    "wall_rigid_s": F64, "wall_heat_s": F64, "wall_total_s": F64,
+    "wall_rigid_s": F64, "wall_heat_s": F64, "wall_loads_s": F64, "wall_bookkeeping_s": F64, "wall_output_s": F64, "wall_total_s": F64,
 }
 SNAPSHOT = {
     "grain_id": U32, "time_s": F64, "height_m": F64, "x_m": F64, "y_m": F64, "z_m": F64, "vx_m_s": F64,
@@ -28,6 +28,9 @@ def test_history_loads_and_is_physical(small_run):
     df = pd.read_parquet(small_run / "entry_history.parquet")
     assert {c: str(t) for c, t in df.dtypes.items()} == HISTORY
     assert len(df) > 10
+    # the stage timer's parts add up to its total (every stage is stamped)
+    parts = df[[c for c in HISTORY if c.startswith("wall_") and c != "wall_total_s"]].sum(axis=1)
+    assert ((parts - df.wall_total_s).abs() <= 1e-6 * df.wall_total_s + 1e-9).all()
     assert np.isfinite(df.select_dtypes("number").to_numpy(dtype=float)).all()
     assert pl.read_parquet(small_run / "entry_history.parquet").height == len(df)
     assert (np.diff(df["time_s"]) > 0).all()

@@ -236,8 +236,22 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     ms.last_probe_s = state.time_s;
     ms.creep_speed_m_s = creep;
     ms.probe_yielding_fraction = c.yielding_contacts as f64 / c.bonds.max(1) as f64;
+    let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.dem.time_step_s;
+    ms.predicted_deformation_m = predicted_deformation(creep, probe_s, cfg.coupling.rigid_max_interval_s);
     Ok(c.bonds_formed == c0.bonds_formed
         && c.bonds_broken == c0.bonds_broken
         && ms.probe_yielding_fraction <= cfg.coupling.rigid_max_yielding_fraction
-        && creep < cfg.coupling.rigid_creep_speed_m_s)
+        && creep < cfg.coupling.rigid_creep_speed_m_s
+        && cfg.coupling.rigid_max_deformation_m.is_none_or(|tol| ms.predicted_deformation_m <= tol))
+}
+
+/// The rms non-rigid displacement (m) a rigid phase of `horizon_s` would
+/// miss, from a probe of `probe_s` that started at the rigid motion and ended
+/// with the rms creep speed `creep_m_s`: the creep grows from zero at the rate
+/// a = creep / probe (the DEM at 200 km grows so for milliseconds: 0.88 mm/s at
+/// 5 ms with 2.2 µm of displacement, ½ a t² = 2.2 µm; issue 18), and goes on
+/// growing: creep T + ½ a T². An upper estimate once the creep saturates.
+pub fn predicted_deformation(creep_m_s: f64, probe_s: f64, horizon_s: f64) -> f64 {
+    let a = creep_m_s / probe_s;
+    creep_m_s * horizon_s + 0.5 * a * horizon_s * horizon_s
 }

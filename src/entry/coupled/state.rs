@@ -220,6 +220,9 @@ pub struct MechanicsState {
     pub creep_speed_m_s: f64,
     /// Fraction of the contacts yielding at the end of the last probe.
     pub probe_yielding_fraction: f64,
+    /// The rms non-rigid displacement the last probe predicts over
+    /// `coupling.rigid_max_interval_s` (m): its creep grown at its rate.
+    pub predicted_deformation_m: f64,
 }
 
 /// What the run has recorded.
@@ -300,6 +303,7 @@ impl State {
                 last_probe_s: f64::NEG_INFINITY,
                 creep_speed_m_s: f64::NAN,
                 probe_yielding_fraction: f64::NAN,
+                predicted_deformation_m: f64::NAN,
             },
             counts: Counts::default(),
             budget: Budget { initial_mass_kg: m0, initial_heat_content_J: mass.iter().map(|m| cp * m * t0).sum(), ..Default::default() },
