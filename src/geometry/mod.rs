@@ -2,6 +2,7 @@
 
 pub mod grid;
 pub mod hull;
+pub mod rigid_fit;
 pub mod spheres;
 pub mod vec3;
 

@@ -167,3 +167,61 @@ pub fn number_density(path: &Path, centres: &[[f64; 3]], bins: u32) -> Result<()
         &bar,
     )
 }
+
+/// One state of an aggregate for [`before_after`]: grain centres (m, in the
+/// aggregate's frame, flow along +x), radii (m) and a caption.
+pub struct AggregateView<'a> {
+    pub centres: &'a [[f64; 3]],
+    pub radii: &'a [f64],
+    pub caption: &'a str,
+}
+
+/// Two states of an aggregate side by side, like the paper's Fig. 3a/3b:
+/// projected on the x–z plane (flow from left to right) about each state's
+/// centroid, on the same axes (mm) and the same colour scale, the depth y − y_c
+/// (mm) towards the viewer, nearer grains drawn over farther ones.
+pub fn before_after(path: &Path, title: &str, states: &[AggregateView], size: u32) -> Result<()> {
+    use crate::plot::maps::{panels, spheres, ColourBar, Frame, Panel};
+    let centroid = |c: &[[f64; 3]]| [0, 1, 2].map(|k| c.iter().map(|p| p[k]).sum::<f64>() / c.len().max(1) as f64);
+    let centred: Vec<Vec<[f64; 3]>> = states
+        .iter()
+        .map(|s| {
+            let c = centroid(s.centres);
+            s.centres.iter().map(|p| [0, 1, 2].map(|k| (p[k] - c[k]) * 1e3)).collect()
+        })
+        .collect();
+    let mut extent: f64 = 1e-9;
+    let mut depth: f64 = 1e-9;
+    for (s, c) in states.iter().zip(&centred) {
+        for (p, r) in c.iter().zip(s.radii) {
+            extent = extent.max(p[0].abs().max(p[2].abs()) + r * 1e3);
+            depth = depth.max(p[1].abs());
+        }
+    }
+    let extent = 1.05 * extent;
+    let bar = ColourBar { lo: -depth, hi: depth, label: "depth y - y_c, towards the viewer (mm)".into() };
+    let draws: Vec<Box<dyn Fn(&Frame) -> crate::plot::raster::Raster + '_>> = states
+        .iter()
+        .zip(&centred)
+        .map(|(s, c)| {
+            let bar = bar.clone();
+            Box::new(move |f: &Frame| {
+                let mut order: Vec<usize> = (0..c.len()).collect();
+                order.sort_by(|&a, &b| c[a][1].total_cmp(&c[b][1]));
+                spheres(f, order.into_iter().map(|i| (c[i][0], c[i][2], s.radii[i] * 1e3, bar.t(c[i][1]))))
+            }) as Box<dyn Fn(&Frame) -> crate::plot::raster::Raster + '_>
+        })
+        .collect();
+    let ps: Vec<Panel> = states.iter().zip(&draws).map(|(s, d)| Panel { caption: s.caption, draw: d.as_ref() }).collect();
+    panels(
+        path,
+        (size * states.len() as u32 + 130, size),
+        title,
+        "x (mm), flow +x",
+        "z (mm)",
+        (-extent, extent),
+        (-extent, extent),
+        &ps,
+        &bar,
+    )
+}

@@ -2,6 +2,7 @@
 use clap::{Parser, Subcommand};
 use dustball::cli::{exit_on_error, CommonArgs};
 
+mod compression;
 mod lightcurves;
 mod observation;
 
@@ -43,6 +44,22 @@ enum What {
         #[arg(long)]
         out: std::path::PathBuf,
     },
+    /// An aggregate before and after a deformation (the paper's Fig. 3a/3b):
+    /// aggregate.parquet and a run's separated.parquet, the second mapped onto
+    /// the first by its best rigid motion; prints porosities and the rms
+    /// non-rigid displacement as JSON.
+    CompressionFigure {
+        #[arg(long)]
+        before: std::path::PathBuf,
+        #[arg(long)]
+        after: std::path::PathBuf,
+        #[arg(long, default_value = "before")]
+        caption_before: String,
+        #[arg(long, default_value = "after")]
+        caption_after: String,
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
 }
 
 fn main() {
@@ -53,5 +70,8 @@ fn main() {
             observation::synthetic_observation(&cfg, &args.common.run_dir, heat_of_ablation_j_kg, noise_mag, limit_mag, every, seed, out)
         }
         What::Lightcurves { runs, labels, out } => lightcurves::lightcurves(runs, labels, out),
+        What::CompressionFigure { before, after, caption_before, caption_after, out } => {
+            compression::compression_figure(&before, &after, &caption_before, &caption_after, out)
+        }
     }
 }
