@@ -108,15 +108,29 @@ fn mass_and_energy_close_over_a_run_and_the_aggregate_stays_in_the_domain() {
     }
 }
 
-/// At 200 km the loads are far below the contacts' caps: the probe lets the
-/// aggregate fly as a rigid body. At 95 km they are far above: the DEM runs.
+/// At 400 km the loads are low: the probe's creep, grown over the rigid
+/// interval, stays below the default 10 µm and the aggregate flies as a rigid
+/// body. At 200 km the creep-speed test alone passes, but the growth test (the
+/// default) refuses: the DEM would compress it (issue 18). At 95 km the
+/// loads are far above the caps: the DEM runs.
 #[test]
 fn the_probe_chooses_the_rigid_body_at_low_loads_and_the_dem_at_high_loads() {
+    let mut cfg = small_config(5e-8, 400e3);
+    cfg.entry.min_height_m = 399.9e3;
+    let s = run(&cfg);
+    assert!(s.record.history.iter().all(|r| r.rigid), "rigid at 400 km: predicted {} m", s.mechanics.predicted_deformation_m);
+    assert!(s.mechanics.predicted_deformation_m < 10e-6);
     let mut cfg = small_config(5e-8, 200e3);
+    cfg.entry.max_dem_time_s = Some(1e-5);
+    let s = run(&cfg);
+    assert!(s.mechanics.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s, "the creep speed alone passes");
+    assert!(s.mechanics.predicted_deformation_m > 10e-6, "predicted {} m", s.mechanics.predicted_deformation_m);
+    assert!(!s.record.history[0].rigid, "the growth test sends 200 km to the DEM");
+    // with the growth test off (inf), 200 km flies rigid
+    cfg.coupling.rigid_max_deformation_m = Some(f64::INFINITY);
     cfg.entry.min_height_m = 199.9e3;
     let s = run(&cfg);
-    assert!(s.record.history.iter().all(|r| r.rigid), "rigid at 200 km");
-    assert!(s.mechanics.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s);
+    assert!(s.record.history.iter().all(|r| r.rigid), "rigid at 200 km without the growth test");
     let mut cfg = small_config(5e-8, 95e3);
     cfg.entry.max_dem_time_s = Some(2e-5);
     let s = run(&cfg);
@@ -170,8 +184,14 @@ fn the_probe_extrapolates_the_creep_growth_and_refuses_a_rigid_phase_that_would_
     let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.dem.time_step_s;
     assert!(m.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s, "the creep speed alone passes: {}", m.creep_speed_m_s);
     assert!(m.predicted_deformation_m > 1e-6, "predicted {} m", m.predicted_deformation_m);
-    let expected =
-        dustball::entry::coupled::mechanics::predicted_deformation(m.creep_speed_m_s, probe_s, cfg.coupling.rigid_max_interval_s);
+    // the creep grows about linearly (p ≈ 1) at 200 km, where contacts are past their caps
+    assert!((0.85..1.15).contains(&m.probe_growth_exponent), "growth exponent {}", m.probe_growth_exponent);
+    let expected = dustball::entry::coupled::mechanics::predicted_deformation(
+        m.creep_speed_m_s,
+        m.probe_growth_exponent,
+        probe_s,
+        cfg.coupling.rigid_max_interval_s,
+    );
     assert_eq!(m.predicted_deformation_m, expected);
     assert!(!s.record.history[0].rigid, "the DEM runs from the first step");
     assert_eq!(s.ending, Some(Ending::DemBudget));

@@ -497,11 +497,12 @@ pub struct Coupling {
     pub rigid_max_interval_s: f64,
     /// Largest rms deformation the rigid phase may neglect until its next
     /// probe (m). The probe starts from the rigid motion, so its creep grows
-    /// from zero; extrapolated at that growth over `rigid_max_interval_s`
-    /// (creep T + ½ a T², a = creep at the probe's end / the probe's length)
-    /// it predicts the non-rigid displacement the rigid phase would miss
-    /// (docs/model.md). Default none: the creep-speed test alone (issue 18
-    /// measures what that misses at 200 km).
+    /// from zero as t^p (p from its creep at half its length and at its end);
+    /// integrated over `rigid_max_interval_s` that predicts the non-rigid
+    /// displacement the rigid phase would miss (docs/model.md). Default 10e-6
+    /// (half of `view_factor_deformation_m`: less than the change the
+    /// radiation would notice); `inf` (or none in code) is the creep-speed
+    /// test alone, which misses the compression at 200 km (issue 18).
     pub rigid_max_deformation_m: Option<f64>,
     /// Rms change of the grains' distances to the centre of mass since the last view factors that asks
     /// for new ones (m). Default 20e-6.
@@ -523,7 +524,7 @@ impl Default for Coupling {
             rigid_creep_speed_m_s: 5e-5,
             rigid_max_yielding_fraction: 0.5,
             rigid_max_interval_s: 0.1,
-            rigid_max_deformation_m: None,
+            rigid_max_deformation_m: Some(10e-6),
             view_factor_deformation_m: 20e-6,
         }
     }

@@ -241,7 +241,14 @@ impl Config {
         positive("coupling.rigid_creep_speed_m_s", c.rigid_creep_speed_m_s)?;
         positive("coupling.rigid_max_interval_s", c.rigid_max_interval_s)?;
         if let Some(d) = c.rigid_max_deformation_m {
-            positive("coupling.rigid_max_deformation_m", d)?;
+            // inf: the growth test off
+            if d.is_nan() || d <= 0.0 {
+                return Err(Error::value(
+                    "coupling.rigid_max_deformation_m",
+                    num(d),
+                    "must be a number > 0 (inf turns the growth test off)",
+                ));
+            }
         }
         within("coupling.rigid_max_yielding_fraction", c.rigid_max_yielding_fraction, 0.0, 1.0, true, true)?;
         positive("coupling.view_factor_deformation_m", c.view_factor_deformation_m)?;

@@ -111,6 +111,7 @@ pub struct CoupledSummary {
     pub last_probe_yielding_fraction: f64,
     /// The rms deformation the last probe predicts over `coupling.rigid_max_interval_s` (m).
     pub last_probe_predicted_deformation_m: f64,
+    pub last_probe_growth_exponent: f64,
     pub bonds_broken: u64,
     pub snapshots: u32,
     pub initial_mass_kg: f64,
@@ -260,6 +261,7 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
         last_probe_yielding_fraction: s.mechanics.probe_yielding_fraction,
         last_probe_predicted_deformation_m: s.mechanics.predicted_deformation_m,
+        last_probe_growth_exponent: s.mechanics.probe_growth_exponent,
         bonds_broken: s.counts.bonds_broken,
         snapshots: s.record.snapshots,
         initial_mass_kg: b.initial_mass_kg,

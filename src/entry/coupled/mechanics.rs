@@ -228,7 +228,11 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     (g.external_force, _) = super::frame_loads(setup, &mut frame, &state.grains, &state.flow, |_| true, state.flow.load_factors().0);
     let mut dem = Dem::new(setup.law, g, cfg.dem.time_step_s, setup.sticking_speed_m_s);
     let c0 = dem.counters;
-    dem.run(cfg.coupling.rigid_probe_steps)?;
+    // the creep at half the probe and at its end give the growth law
+    let half = cfg.coupling.rigid_probe_steps / 2;
+    dem.run(half)?;
+    let creep_half = creep_speed(&dem.grains);
+    dem.run(cfg.coupling.rigid_probe_steps - half)?;
     let c = dem.counters;
     let creep = creep_speed(&dem.grains);
     let ms = &mut state.mechanics;
@@ -237,7 +241,8 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     ms.creep_speed_m_s = creep;
     ms.probe_yielding_fraction = c.yielding_contacts as f64 / c.bonds.max(1) as f64;
     let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.dem.time_step_s;
-    ms.predicted_deformation_m = predicted_deformation(creep, probe_s, cfg.coupling.rigid_max_interval_s);
+    ms.probe_growth_exponent = growth_exponent(creep_half, creep);
+    ms.predicted_deformation_m = predicted_deformation(creep, ms.probe_growth_exponent, probe_s, cfg.coupling.rigid_max_interval_s);
     Ok(c.bonds_formed == c0.bonds_formed
         && c.bonds_broken == c0.bonds_broken
         && ms.probe_yielding_fraction <= cfg.coupling.rigid_max_yielding_fraction
@@ -245,13 +250,50 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
         && cfg.coupling.rigid_max_deformation_m.is_none_or(|tol| ms.predicted_deformation_m <= tol))
 }
 
+/// The exponent p of the probe's creep growth c(t) ∝ t^p from its creep at
+/// half its length and at its end: log2(c_end / c_half), within [0, 2]. From
+/// the rigid motion the DEM's creep grows so over milliseconds, with p ≈ 1
+/// where contacts are past their caps (0.97 at 200 km) and p ≈ 0.8 where
+/// none is (400 km: the viscous network's creep still rising; docs/model.md).
+/// 0 (a steady or decaying creep) where the creep does not grow.
+pub fn growth_exponent(creep_half_m_s: f64, creep_end_m_s: f64) -> f64 {
+    if creep_half_m_s > 0.0 && creep_end_m_s > 0.0 {
+        (creep_end_m_s / creep_half_m_s).log2().clamp(0.0, 2.0)
+    } else {
+        0.0
+    }
+}
+
 /// The rms non-rigid displacement (m) a rigid phase of `horizon_s` would
 /// miss, from a probe of `probe_s` that started at the rigid motion and ended
-/// with the rms creep speed `creep_m_s`: the creep grows from zero at the rate
-/// a = creep / probe (the DEM at 200 km grows so for milliseconds: 0.88 mm/s at
-/// 5 ms with 2.2 µm of displacement, ½ a t² = 2.2 µm; issue 18), and goes on
-/// growing: creep T + ½ a T². An upper estimate once the creep saturates.
-pub fn predicted_deformation(creep_m_s: f64, probe_s: f64, horizon_s: f64) -> f64 {
-    let a = creep_m_s / probe_s;
-    creep_m_s * horizon_s + 0.5 * a * horizon_s * horizon_s
+/// with the rms creep speed `creep_m_s`, its creep growing as t^p: the DEM
+/// from the same state would move the grains by ∫₀ᵀ c (t/L)^p dt =
+/// c L (T/L)^(p+1) / (p + 1). For p = 1 that is ½ (c/L) T², for p = 0 the
+/// steady creep c T. An upper estimate once the creep saturates (it does,
+/// after milliseconds to 0.1 s: docs/validation.md).
+pub fn predicted_deformation(creep_m_s: f64, p: f64, probe_s: f64, horizon_s: f64) -> f64 {
+    creep_m_s * probe_s * (horizon_s / probe_s).powf(p + 1.0) / (p + 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_growth_law_integrates_to_its_closed_forms() {
+        let (c, l, t) = (2e-6, 1e-5, 0.1);
+        // linear growth: ½ (c/L) T²; steady creep: c T
+        assert!((predicted_deformation(c, 1.0, l, t) / (0.5 * c / l * t * t) - 1.0).abs() < 1e-14);
+        assert!((predicted_deformation(c, 0.0, l, t) / (c * t) - 1.0).abs() < 1e-14);
+        // p = 0.5: c L (T/L)^1.5 / 1.5, against a midpoint sum of c (t/L)^p
+        let n = 200_000;
+        let sum: f64 = (0..n).map(|k| c * ((k as f64 + 0.5) * t / n as f64 / l).powf(0.5) * t / n as f64).sum();
+        assert!((predicted_deformation(c, 0.5, l, t) / sum - 1.0).abs() < 1e-6);
+        // the exponent from two creep speeds
+        assert!((growth_exponent(1e-6, 2e-6) - 1.0).abs() < 1e-15);
+        assert!((growth_exponent(1e-6, 2f64.powf(0.8) * 1e-6) - 0.8).abs() < 1e-12);
+        assert_eq!(growth_exponent(2e-6, 1e-6), 0.0, "a decaying creep is taken as steady");
+        assert_eq!(growth_exponent(1e-6, 1e-3), 2.0, "clamped");
+        assert_eq!(growth_exponent(0.0, 1e-6), 0.0);
+    }
 }

@@ -221,8 +221,10 @@ pub struct MechanicsState {
     /// Fraction of the contacts yielding at the end of the last probe.
     pub probe_yielding_fraction: f64,
     /// The rms non-rigid displacement the last probe predicts over
-    /// `coupling.rigid_max_interval_s` (m): its creep grown at its rate.
+    /// `coupling.rigid_max_interval_s` (m): its creep grown by its growth law.
     pub predicted_deformation_m: f64,
+    /// The exponent p of the last probe's creep growth, c ∝ t^p.
+    pub probe_growth_exponent: f64,
 }
 
 /// What the run has recorded.
@@ -304,6 +306,7 @@ impl State {
                 creep_speed_m_s: f64::NAN,
                 probe_yielding_fraction: f64::NAN,
                 predicted_deformation_m: f64::NAN,
+                probe_growth_exponent: f64::NAN,
             },
             counts: Counts::default(),
             budget: Budget { initial_mass_kg: m0, initial_heat_content_J: mass.iter().map(|m| cp * m * t0).sum(), ..Default::default() },

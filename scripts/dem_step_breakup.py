@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Issue 14's breaking-aggregate check of the DEM time step: the `small`
+scene's aggregate (396 grains) in the DEM from the first step at a height
+where it breaks within about 2 ms, with the default step (implicit dampers,
+dem.time_step_s = 5e-9) and with the paper's (explicit, 1e-9 s), over several
+flow seeds (flow.seed: the noise of the loads; the same aggregate). Agreement
+means: the default's values lie within the reference's seed-to-seed spread.
+
+For every case it runs dustball-entry into runs/dem_step_breakup/<case>/ and
+reads the last row of entry_history.parquet: bonds broken and formed,
+supercritical collisions, fragments, largest fragment, porosity (of the
+largest fragment), radius of gyration.
+Usage: python3 scripts/dem_step_breakup.py [--height-m 120e3] [--time-s 2e-3]
+       [--seeds 2,3,4,5] [--jobs 2]
+Writes runs/dem_step_breakup/breakup.json and breakup.md.
+"""
+import argparse
+import concurrent.futures as cf
+import json
+import pathlib
+import os
+import shutil
+import subprocess
+import time
+
+import numpy as np
+import pandas as pd
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BIN = ROOT / "target" / "release"
+OUT = ROOT / "runs" / "dem_step_breakup"
+SCHEMES = {
+    "default (implicit, 5e-9 s)": [],
+    "reference (explicit, 1e-9 s)": ['dem.friction_integration="explicit"', "dem.time_step_s=1e-9"],
+}
+COLS = ["bonds_broken", "bonds_formed", "supercritical_collisions", "fragments", "largest_fragment_grains", "porosity",
+        "radius_of_gyration_m"]
+
+
+def run_case(scheme, seed, a):
+    d = OUT / f"{'default' if scheme.startswith('default') else 'reference'}-seed{seed}"
+    if d.exists():
+        shutil.rmtree(d)
+    d.mkdir(parents=True)
+    shutil.copy(OUT / "aggregate" / "aggregate.parquet", d / "aggregate.parquet")
+    sets = ['coupling.mechanics="dem"', f"trajectory.initial_height_m={a.height_m}", f"entry.max_dem_time_s={a.time_s}",
+            f"entry.min_height_m={a.height_m - 500}", "entry.porosity_interval_s=5e-4", f"flow.seed={seed}",
+            *SCHEMES[scheme]]
+    args = [str(BIN / "dustball-entry"), "--config", str(ROOT / "pipeline.toml"), "--scene", "small", "--run-dir", str(d), "--quiet"]
+    for s in sets:
+        args += ["--set", s]
+    t0 = time.time()
+    out = subprocess.run(args, capture_output=True, text=True, env={**os.environ, "RAYON_NUM_THREADS": "1"})
+    if out.returncode != 0:
+        raise RuntimeError(f"{d.name}: {out.stderr}")
+    h = pd.read_parquet(d / "entry_history.parquet")
+    last = h.iloc[-1]
+    r = {"scheme": scheme, "seed": seed, "wall_s": time.time() - t0, "dem_rows": int((~h["rigid"]).sum())}
+    r.update({c: float(last[c]) for c in COLS})
+    r["radius_of_gyration_change"] = float(last["radius_of_gyration_m"] / h["radius_of_gyration_m"].iloc[0] - 1)
+    return r
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--height-m", type=float, default=120e3)
+    ap.add_argument("--time-s", type=float, default=2e-3)
+    ap.add_argument("--seeds", default="2,3,4,5")
+    ap.add_argument("--jobs", type=int, default=2)
+    a = ap.parse_args()
+    (OUT / "aggregate").mkdir(parents=True, exist_ok=True)
+    subprocess.run([str(BIN / "dustball-aggregate"), "--config", str(ROOT / "pipeline.toml"), "--scene", "small",
+                    "--run-dir", str(OUT / "aggregate")], check=True, capture_output=True)
+    cases = [(s, int(k)) for s in SCHEMES for k in a.seeds.split(",")]
+    with cf.ThreadPoolExecutor(a.jobs) as ex:
+        results = list(ex.map(lambda c: run_case(*c, a), cases))
+    (OUT / "breakup.json").write_text(json.dumps({"height_m": a.height_m, "time_s": a.time_s, "cases": results}, indent=1) + "\n")
+    show = COLS[:5] + ["porosity", "radius_of_gyration_change"]
+    lines = ["| scheme | seed | " + " | ".join(show) + " | wall (s) |", "|" + "---|" * (len(show) + 3)]
+    for r in results:
+        lines.append(f"| {r['scheme']} | {r['seed']} | " + " | ".join(
+            f"{r[c]:.0f}" if c in COLS[:5] else f"{r[c]:.4f}" if c == "porosity" else f"{100 * r[c]:+.2f} %" for c in show)
+            + f" | {r['wall_s']:.0f} |")
+    for s in SCHEMES:
+        rs = [r for r in results if r["scheme"] == s]
+        lines.append(f"| {s}: mean ± std | | " + " | ".join(
+            f"{np.mean([r[c] for r in rs]):.4g} ± {np.std([r[c] for r in rs], ddof=1):.2g}" for c in show) + " | |")
+    (OUT / "breakup.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
