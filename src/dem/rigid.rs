@@ -160,11 +160,6 @@ impl RigidBody {
         }
     }
 
-    /// Grain centre i in space (m).
-    pub fn grain_position(&self, i: usize) -> V3 {
-        arr(v(self.centre_m) + self.rotation * self.body_positions[i])
-    }
-
     /// Writes the rigid motion into the grains: positions, velocities
     /// v = V + ω × r and angular velocities ω.
     pub fn write_grains(&self, g: &mut Grains) {

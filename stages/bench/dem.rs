@@ -57,10 +57,12 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut cases = vec![];
+    // the scene's aggregate (draconid96 by default: the keys keep that name)
+    let scene = format!("the scene's aggregate (loose, porosity {:.2})", cfg.aggregate.porosity);
     for (name, key, g) in [
-        ("draconid96 (loose, porosity 0.90), build order", "draconid96-build-order", &random_order),
-        ("draconid96 (loose, porosity 0.90), Morton order", "draconid96", &loose),
-        ("close-packed ball", "close-packed-ball", &dense),
+        (format!("{scene}, build order"), "draconid96-build-order", &random_order),
+        (format!("{scene}, Morton order"), "draconid96", &loose),
+        ("close-packed ball".to_string(), "close-packed-ball", &dense),
     ] {
         let mut base = 0.0;
         for threads in [1, 2] {

@@ -105,10 +105,6 @@ impl GrainSet {
         &self.body.position
     }
 
-    pub fn velocity(&self) -> &[V3] {
-        &self.body.velocity
-    }
-
     pub fn mass(&self) -> &[f64] {
         &self.body.mass
     }
