@@ -309,21 +309,8 @@ fn tmp(name: &str) -> PathBuf {
 fn stage(exe: &str, dir: &Path, extra: &[&str]) -> std::process::Command {
     let mut c = std::process::Command::new(bin(exe));
     c.arg("--config").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).arg("--run-dir").arg(dir);
-    for s in [
-        "aggregate.mass_kg=5e-8",
-        "aggregate.porosity_tolerance=0.05",
-        "trajectory.initial_height_m=130e3",
-        "flow.molecules=20000",
-        "flow.batches=8",
-        "radiation.rays_per_grain=400",
-        "entry.min_height_m=120e3",
-        "entry.snapshot_interval_s=2e-5",
-        "entry.checkpoint_interval_s=0",
-        "entry.max_dem_time_s=3e-4",
-        "coupling.mechanics=\"dem\"",
-        "coupling.displacement_std_threshold_m=0.3e-6",
-        "coupling.density_change=2e-5",
-    ] {
+    // the shared small run, with flow renewals at every step boundary
+    for s in common::SMALL_DEM_RUN.iter().chain(&["coupling.displacement_std_threshold_m=0.3e-6", "coupling.density_change=2e-5"]) {
         c.arg("--set").arg(s);
     }
     c.args(extra);

@@ -26,26 +26,19 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-/// A small, fast scene: ~130 grains, a short coupled run in DEM.
-const SMALL: &[&str] = &[
-    "aggregate.mass_kg=5e-8",
-    "aggregate.porosity_tolerance=0.05",
-    "trajectory.initial_height_m=130e3",
-    "flow.molecules=20000",
-    "flow.batches=8",
-    "radiation.rays_per_grain=400",
-    "entry.min_height_m=120e3",
-    "entry.snapshot_interval_s=2e-5",
-    "entry.checkpoint_interval_s=0",
-    "entry.max_dem_time_s=3e-4",
-    "coupling.mechanics=\"dem\"",
-    "ablation.min_height_m=70e3",
-];
+/// A small, fast scene: ~130 grains, a short coupled run in DEM, and stage 3
+/// only down to 70 km.
+fn small() -> impl Iterator<Item = &'static str> {
+    common::SMALL_DEM_RUN.iter().copied().chain(["ablation.min_height_m=70e3"])
+}
 
 fn stage(exe: &str, dir: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(bin(exe));
     c.arg("--config").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).arg("--run-dir").arg(dir);
-    for s in SMALL.iter().chain(extra) {
+    for s in small() {
+        c.arg("--set").arg(s);
+    }
+    for s in extra {
         c.arg("--set").arg(s);
     }
     c

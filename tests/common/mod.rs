@@ -3,6 +3,23 @@
 
 use std::path::Path;
 
+/// A small, fast coupled run for the CLI tests: ~130 grains from 130 km, in
+/// the DEM from the first step, 0.3 ms of DEM (tests/entry_coupled.rs,
+/// tests/robustness.rs).
+pub const SMALL_DEM_RUN: &[&str] = &[
+    "aggregate.mass_kg=5e-8",
+    "aggregate.porosity_tolerance=0.05",
+    "trajectory.initial_height_m=130e3",
+    "flow.molecules=20000",
+    "flow.batches=8",
+    "radiation.rays_per_grain=400",
+    "entry.min_height_m=120e3",
+    "entry.snapshot_interval_s=2e-5",
+    "entry.checkpoint_interval_s=0",
+    "entry.max_dem_time_s=3e-4",
+    "coupling.mechanics=\"dem\"",
+];
+
 /// Every column of a Parquet file but the wall times (`wall_*`), as f64
 /// (integers and booleans converted), in file order.
 pub fn table(path: &Path) -> Vec<(String, Vec<f64>)> {
