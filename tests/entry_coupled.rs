@@ -411,3 +411,55 @@ fn the_coupled_stage_gives_the_same_bits_for_any_thread_count() {
         .collect();
     assert_same_tables(&dirs[0], &dirs[1], "1 against 3 threads");
 }
+
+/// The growth test at both ends of the compression at 200 km (issue 18). The
+/// `small` aggregate as built: the probe predicts far more than the default
+/// 10 µm over the rigid interval, and the DEM runs. The same aggregate after
+/// 30 ms of compression in the DEM (`tests/reference/compressed_200km_30ms_aggregate.parquet`,
+/// written by `scripts/state_as_aggregate.py` from the 30 ms run of
+/// docs/validation.md), started again from rest: more bonds share the load, the
+/// creep grows as t^0.35 instead of t^0.88, and the rigid body is chosen.
+#[test]
+fn the_growth_test_refuses_the_loose_aggregate_and_accepts_the_compressed_one() {
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/compressed_200km_30ms_aggregate.parquet");
+    for (name, compressed) in [("as-built", false), ("compressed", true)] {
+        let d = tmp(&format!("growth-{name}"));
+        let cli = |exe: &str, extra: &[&str]| {
+            let mut c = std::process::Command::new(bin(exe));
+            c.arg("--config").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/pipeline.toml")).args(["--scene", "small", "--run-dir"]).arg(&d);
+            for s in extra {
+                c.arg("--set").arg(s);
+            }
+            let out = c.output().unwrap();
+            assert!(out.status.success(), "{exe} ({name}): {}", String::from_utf8_lossy(&out.stderr));
+            out.stdout
+        };
+        if compressed {
+            std::fs::copy(&reference, d.join("aggregate.parquet")).unwrap();
+        } else {
+            cli("dustball-aggregate", &[]);
+        }
+        let out = cli(
+            "dustball-entry",
+            &[
+                "coupling.rigid_max_deformation_m=10e-6", // the default (the small scene turns it off)
+                "trajectory.initial_height_m=200e3",
+                "entry.min_height_m=199.93e3",
+                "entry.max_dem_time_s=1e-5",
+            ],
+        );
+        let s: serde_json::Value = serde_json::from_slice(&out).unwrap();
+        let c = &s["coupled"];
+        let (predicted, p) = (c["last_probe_predicted_deformation_m"].as_f64().unwrap(), c["last_probe_growth_exponent"].as_f64().unwrap());
+        eprintln!("{name}: predicted {predicted:e} m, growth exponent {p}, {} rigid of {} steps", c["rigid_steps"], c["transient_steps"]);
+        if compressed {
+            assert!(predicted < 5e-6 && p < 0.6, "{name}: {predicted} m, p {p}");
+            assert_eq!(c["rigid_steps"], c["transient_steps"], "{name}: rigid throughout");
+            assert_eq!(c["dem_time_s"].as_f64(), Some(0.0));
+        } else {
+            assert!(predicted > 1e-4 && p > 0.8, "{name}: {predicted} m, p {p}");
+            assert_eq!(c["rigid_steps"].as_u64(), Some(0), "{name}: the DEM from the first step");
+            assert_eq!(c["ending"], "dem-time-budget");
+        }
+    }
+}
