@@ -37,6 +37,8 @@ import numpy as np
 import pandas as pd
 from scipy import spatial
 
+from rigid_fit import non_rigid_rms
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
 OUT = ROOT / "runs" / os.environ.get("DUSTBALL_COMPRESSION_DIR", "compression")
@@ -53,20 +55,6 @@ def fibonacci(n):
 def hull_porosity(c, r):
     pts = (c[:, None, :] + r[:, None, None] * fibonacci(2000)[None, :, :]).reshape(-1, 3)
     return 1 - (4 / 3 * np.pi * r ** 3).sum() / spatial.ConvexHull(pts).volume
-
-
-def non_rigid_rms(a, b, m):
-    """Rms displacement (mass-weighted) between point sets a and b after the
-    best rigid motion (Kabsch)."""
-    w = m / m.sum()
-    ca, cb = (w[:, None] * a).sum(0), (w[:, None] * b).sum(0)
-    pa, pb = a - ca, b - cb
-    h = (w[:, None] * pa).T @ pb
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    rot = vt.T @ np.diag([1, 1, d]) @ u.T
-    res = pb - pa @ rot.T
-    return float(np.sqrt((w * (res ** 2).sum(1)).sum()))
 
 
 def sets(reading, xi, t):

@@ -19,17 +19,9 @@ import sys
 import numpy as np
 import pandas as pd
 
+from rigid_fit import non_rigid_rms
+
 MARKS = [0.005, 0.01, 0.03, 0.05, 0.1, 0.17]
-
-
-def kabsch_rms(a, b, m):
-    w = m / m.sum()
-    ca, cb = w @ a, w @ b
-    u, _, vt = np.linalg.svd(((a - ca) * w[:, None]).T @ (b - cb))
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    r = vt.T @ np.diag([1, 1, d]) @ u.T
-    res = (b - cb) - (a - ca) @ r.T
-    return float(np.sqrt((w * (res ** 2).sum(1)).sum()))
 
 
 def summary(d):
@@ -53,7 +45,7 @@ def summary(d):
         sep = pd.read_parquet(d / "separated.parquet").sort_values("grain_id")
         if len(agg) == len(sep):
             xyz = ["x_m", "y_m", "z_m"]
-            rms = kabsch_rms(agg[xyz].to_numpy(), sep[xyz].to_numpy(), agg["mass_kg"].to_numpy())
+            rms = non_rigid_rms(agg[xyz].to_numpy(), sep[xyz].to_numpy(), agg["mass_kg"].to_numpy())
     last = h.iloc[-1]
     return {
         "run": d.name, "grains": int(last["grains_in_domain"]), "flight_s": float(t[-1]),

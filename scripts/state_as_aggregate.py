@@ -15,6 +15,8 @@ import sys
 import numpy as np
 import pandas as pd
 
+from rigid_fit import rigid_fit
+
 
 def main():
     run, out = sys.argv[1], sys.argv[2]
@@ -25,10 +27,7 @@ def main():
     xyz = ["x_m", "y_m", "z_m"]
     a, b, m = agg[xyz].to_numpy(), sep[xyz].to_numpy(), agg["mass_kg"].to_numpy()
     w = m / m.sum()
-    ca, cb = w @ a, w @ b
-    u, _, vt = np.linalg.svd(((a - ca) * w[:, None]).T @ (b - cb))
-    d = np.sign(np.linalg.det(vt.T @ u.T))
-    r = vt.T @ np.diag([1, 1, d]) @ u.T
+    r, ca, cb = rigid_fit(a, b, m)
     back = (b - cb) @ r + ca  # Rᵀ (b − c_b) + c_a, row by row
     back -= w @ back
     pd.DataFrame({"grain_id": agg.grain_id.astype("uint32").values, "x_m": back[:, 0], "y_m": back[:, 1], "z_m": back[:, 2],
