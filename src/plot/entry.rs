@@ -178,8 +178,9 @@ pub struct AggregateView<'a> {
 
 /// Two states of an aggregate side by side, like the paper's Fig. 3a/3b:
 /// projected on the x–z plane (flow from left to right) about each state's
-/// centroid, on the same axes (mm) and the same colour scale, the depth y − y_c
-/// (mm) towards the viewer, nearer grains drawn over farther ones.
+/// centroid, on the same axes (mm) and the same colour scale of y − y_c (mm).
+/// With x to the right and z up the viewer looks along +y (a right-handed
+/// view), so the grains of smaller y are nearer and drawn over the others.
 pub fn before_after(path: &Path, title: &str, states: &[AggregateView], size: u32) -> Result<()> {
     use crate::plot::maps::{panels, spheres, ColourBar, Frame, Panel};
     let centroid = |c: &[[f64; 3]]| [0, 1, 2].map(|k| c.iter().map(|p| p[k]).sum::<f64>() / c.len().max(1) as f64);
@@ -199,7 +200,7 @@ pub fn before_after(path: &Path, title: &str, states: &[AggregateView], size: u3
         }
     }
     let extent = 1.05 * extent;
-    let bar = ColourBar { lo: -depth, hi: depth, label: "depth y - y_c, towards the viewer (mm)".into() };
+    let bar = ColourBar { lo: -depth, hi: depth, label: "y - y_c (mm), the viewer at -y".into() };
     let draws: Vec<Box<dyn Fn(&Frame) -> crate::plot::raster::Raster + '_>> = states
         .iter()
         .zip(&centred)
@@ -207,7 +208,8 @@ pub fn before_after(path: &Path, title: &str, states: &[AggregateView], size: u3
             let bar = bar.clone();
             Box::new(move |f: &Frame| {
                 let mut order: Vec<usize> = (0..c.len()).collect();
-                order.sort_by(|&a, &b| c[a][1].total_cmp(&c[b][1]));
+                // far (large y) first, near (small y) last: drawn on top
+                order.sort_by(|&a, &b| c[b][1].total_cmp(&c[a][1]));
                 spheres(f, order.into_iter().map(|i| (c[i][0], c[i][2], s.radii[i] * 1e3, bar.t(c[i][1]))))
             }) as Box<dyn Fn(&Frame) -> crate::plot::raster::Raster + '_>
         })
