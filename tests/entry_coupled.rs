@@ -195,6 +195,11 @@ fn the_probe_extrapolates_the_creep_growth_and_refuses_a_rigid_phase_that_would_
     assert_eq!(m.predicted_deformation_m, expected);
     assert!(!s.record.history[0].rigid, "the DEM runs from the first step");
     assert_eq!(s.ending, Some(Ending::DemBudget));
+    // the DEM starts from rest, so its creep is below the hand-back speed for
+    // its first steps, but it grows: no hand-back, so no second probe (each
+    // of the first steps ended in a boundary and a refused probe before)
+    assert!(s.record.history[0].creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s);
+    assert_eq!(s.counts.probes, 1, "the DEM handed back while its creep was growing");
     // the DEM's creep grows at the probe's rate
     let t0 = s.record.history[0].time_s - cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
     let last = s.record.history.last().unwrap();

@@ -34,6 +34,9 @@ pub trait Mechanics {
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64);
     /// The DEM's counters now and before its last step (`None` for a rigid body).
     fn dem_counters(&self) -> Option<(Counters, Counters)>;
+    /// The rms creep speed of all grains (m/s) now and before the last step
+    /// (`None` for a rigid body).
+    fn creep(&self) -> Option<(f64, f64)>;
 }
 
 /// The aggregate as one rigid body (`dem::rigid`): its contacts do not change.
@@ -74,6 +77,9 @@ impl Mechanics for RigidMotion {
     fn dem_counters(&self) -> Option<(Counters, Counters)> {
         None
     }
+    fn creep(&self) -> Option<(f64, f64)> {
+        None
+    }
 }
 
 /// Every grain in the DEM (`dem::system`), `coupling.dem_steps_per_transient_step`
@@ -85,17 +91,20 @@ pub struct DemMotion {
     contacts: Vec<Contact>,
     start: Counters,
     previous: Counters,
+    /// The rms creep speed of all grains (m/s) now and before the last step.
+    creep_m_s: (f64, f64),
 }
 
 impl DemMotion {
     /// A DEM from the grains as they are (contacts present are bonds).
     pub fn new(setup: &Setup, grains: &mut DemGrains) -> Self {
         let cfg = &setup.cfg;
+        let creep = creep_speed(grains);
         let mut dem = Dem::new(setup.law, std::mem::take(grains), cfg.dem.time_step_s, setup.sticking_speed_m_s);
         let contacts = dem.contacts();
         std::mem::swap(&mut dem.grains, grains);
         let c = dem.counters;
-        DemMotion { dem, steps: cfg.coupling.dem_steps_per_transient_step, contacts, start: c, previous: c }
+        DemMotion { dem, steps: cfg.coupling.dem_steps_per_transient_step, contacts, start: c, previous: c, creep_m_s: (creep, creep) }
     }
 }
 
@@ -115,6 +124,9 @@ impl Mechanics for DemMotion {
             self.contacts = self.dem.contacts();
         }
         std::mem::swap(&mut self.dem.grains, grains);
+        if r.is_ok() {
+            self.creep_m_s = (creep_speed(grains), self.creep_m_s.0);
+        }
         r
     }
     fn contacts(&self) -> &[Contact] {
@@ -136,6 +148,9 @@ impl Mechanics for DemMotion {
     fn dem_counters(&self) -> Option<(Counters, Counters)> {
         Some((self.dem.counters, self.previous))
     }
+    fn creep(&self) -> Option<(f64, f64)> {
+        Some(self.creep_m_s)
+    }
 }
 
 /// The mechanics of the next transient, for the state at a boundary.
@@ -156,7 +171,7 @@ pub trait MechanicsPolicy {
     fn rigid_next(&self, setup: &Setup, state: &mut State, one_piece: bool) -> Result<bool>;
     /// After a DEM step: has the DEM settled, so that the next boundary may
     /// hand back to the rigid body?
-    fn settled(&self, setup: &Setup, mech: &dyn Mechanics, grains: &DemGrains, fragments: usize) -> bool;
+    fn settled(&self, setup: &Setup, mech: &dyn Mechanics, fragments: usize) -> bool;
 }
 
 /// `"rigid"` or `"dem"`: always the same.
@@ -168,13 +183,17 @@ impl MechanicsPolicy for Always {
     fn rigid_next(&self, _setup: &Setup, _state: &mut State, _one_piece: bool) -> Result<bool> {
         Ok(self.rigid)
     }
-    fn settled(&self, _setup: &Setup, _mech: &dyn Mechanics, _grains: &DemGrains, _fragments: usize) -> bool {
+    fn settled(&self, _setup: &Setup, _mech: &dyn Mechanics, _fragments: usize) -> bool {
         false
     }
 }
 
 /// `"auto"`: the rigid body while a DEM probe finds the aggregate holding; the
-/// DEM hands back once its creep has died down.
+/// DEM hands back once its creep has died down: below
+/// `coupling.rigid_creep_speed_m_s` and no longer growing. A DEM started from
+/// rest (from the rigid motion) creeps slowly at first but faster at every
+/// step; without the second condition it handed back after each of its first
+/// steps, and each hand-back cost a refused probe (docs/model.md).
 pub struct Probe;
 
 impl MechanicsPolicy for Probe {
@@ -190,14 +209,15 @@ impl MechanicsPolicy for Probe {
             Ok(state.mechanics.rigid)
         }
     }
-    fn settled(&self, setup: &Setup, mech: &dyn Mechanics, grains: &DemGrains, fragments: usize) -> bool {
-        let Some((now, before)) = mech.dem_counters() else { return false };
+    fn settled(&self, setup: &Setup, mech: &dyn Mechanics, fragments: usize) -> bool {
+        let (Some((now, before)), Some((creep, creep_before))) = (mech.dem_counters(), mech.creep()) else { return false };
         let k = &setup.cfg.coupling;
         fragments == 1
             && now.bonds_formed == before.bonds_formed
             && now.bonds_broken == before.bonds_broken
             && now.yielding_contacts as f64 <= k.rigid_max_yielding_fraction * now.bonds.max(1) as f64
-            && creep_speed(grains) < k.rigid_creep_speed_m_s
+            && creep < k.rigid_creep_speed_m_s
+            && creep <= creep_before
     }
 }
 

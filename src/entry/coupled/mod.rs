@@ -352,7 +352,7 @@ fn transient_ends(setup: &Setup, state: &mut State, mech: &dyn Mechanics, fragme
     let low = h < cfg.entry.min_height_m;
     let budget = !mech.rigid() && cfg.entry.max_dem_time_s.is_some_and(|t| state.dem_time_s >= t);
     // the DEM may hand back to the rigid body once the creep has died down
-    let settled = setup.policy.settled(setup, mech, &g.body, fragments);
+    let settled = setup.policy.settled(setup, mech, fragments);
     (reason.is_some() || temperature || turned || out_of_domain || ablated || low || budget || settled)
         .then_some(matches!(reason, Some(Renewal::Displacement { .. })) || temperature || turned)
 }
