@@ -11,8 +11,11 @@ reads the last row of entry_history.parquet: bonds broken and formed,
 supercritical collisions, fragments, largest fragment, porosity (of the
 largest fragment), radius of gyration.
 Usage: python3 scripts/dem_step_breakup.py [--height-m 120e3] [--time-s 2e-3]
-       [--seeds 2,3,4,5] [--jobs 2]
-Writes runs/dem_step_breakup/breakup.json and breakup.md.
+       [--seeds 2,3,4,5] [--jobs 2] [--schemes default,reference,partial-rigid]
+Writes runs/dem_step_breakup/breakup.json and breakup.md (other --schemes:
+breakup_<schemes>.json and .md). "partial-rigid" (issue 19) is the default
+step with coupling.mechanics = "partial-rigid"; its table also gives the share
+of grain-steps the DEM integrated.
 """
 import argparse
 import concurrent.futures as cf
@@ -30,20 +33,24 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
 OUT = ROOT / "runs" / "dem_step_breakup"
 SCHEMES = {
-    "default (implicit, 5e-9 s)": [],
-    "reference (explicit, 1e-9 s)": ['dem.friction_integration="explicit"', "dem.time_step_s=1e-9"],
+    "default (implicit, 5e-9 s)": ['coupling.mechanics="dem"'],
+    "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=1e-9"],
+    # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
+    "partial-rigid (implicit, 5e-9 s)": ['coupling.mechanics="partial-rigid"'],
 }
+SHORT = {"default": "default (implicit, 5e-9 s)", "reference": "reference (explicit, 1e-9 s)",
+         "partial-rigid": "partial-rigid (implicit, 5e-9 s)"}
 COLS = ["bonds_broken", "bonds_formed", "supercritical_collisions", "fragments", "largest_fragment_grains", "porosity",
         "radius_of_gyration_m"]
 
 
 def run_case(scheme, seed, a):
-    d = OUT / f"{'default' if scheme.startswith('default') else 'reference'}-seed{seed}"
+    d = OUT / f"{scheme.split(' ')[0]}-seed{seed}"
     if d.exists():
         shutil.rmtree(d)
     d.mkdir(parents=True)
     shutil.copy(OUT / "aggregate" / "aggregate.parquet", d / "aggregate.parquet")
-    sets = ['coupling.mechanics="dem"', f"trajectory.initial_height_m={a.height_m}", f"entry.max_dem_time_s={a.time_s}",
+    sets = [f"trajectory.initial_height_m={a.height_m}", f"entry.max_dem_time_s={a.time_s}",
             f"entry.min_height_m={a.height_m - 500}", "entry.porosity_interval_s=5e-4", f"flow.seed={seed}",
             *SCHEMES[scheme]]
     args = [str(BIN / "dustball-entry"), "--config", str(ROOT / "pipeline.toml"), "--scene", "small", "--run-dir", str(d), "--quiet"]
@@ -57,6 +64,8 @@ def run_case(scheme, seed, a):
     last = h.iloc[-1]
     r = {"scheme": scheme, "seed": seed, "wall_s": time.time() - t0, "dem_rows": int((~h["rigid"]).sum())}
     r.update({c: float(last[c]) for c in COLS})
+    # the share of grain-steps the DEM integrated (1 without partial-rigid)
+    r["dem_grain_fraction"] = float(h["dem_grains"].sum() / h["grains_in_domain"].sum()) if "dem_grains" in h else 1.0
     r["radius_of_gyration_change"] = float(last["radius_of_gyration_m"] / h["radius_of_gyration_m"].iloc[0] - 1)
     return r
 
@@ -67,25 +76,28 @@ def main():
     ap.add_argument("--time-s", type=float, default=2e-3)
     ap.add_argument("--seeds", default="2,3,4,5")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--schemes", default="default,reference", help="of " + ",".join(SHORT))
     a = ap.parse_args()
     (OUT / "aggregate").mkdir(parents=True, exist_ok=True)
     subprocess.run([str(BIN / "dustball-aggregate"), "--config", str(ROOT / "pipeline.toml"), "--scene", "small",
                     "--run-dir", str(OUT / "aggregate")], check=True, capture_output=True)
-    cases = [(s, int(k)) for s in SCHEMES for k in a.seeds.split(",")]
+    schemes = [SHORT[s] for s in a.schemes.split(",")]
+    cases = [(s, int(k)) for s in schemes for k in a.seeds.split(",")]
     with cf.ThreadPoolExecutor(a.jobs) as ex:
         results = list(ex.map(lambda c: run_case(*c, a), cases))
-    (OUT / "breakup.json").write_text(json.dumps({"height_m": a.height_m, "time_s": a.time_s, "cases": results}, indent=1) + "\n")
+    name = "breakup" if a.schemes == "default,reference" else "breakup_" + a.schemes.replace(",", "_")
+    (OUT / f"{name}.json").write_text(json.dumps({"height_m": a.height_m, "time_s": a.time_s, "cases": results}, indent=1) + "\n")
     show = COLS[:5] + ["porosity", "radius_of_gyration_change"]
-    lines = ["| scheme | seed | " + " | ".join(show) + " | wall (s) |", "|" + "---|" * (len(show) + 3)]
+    lines = ["| scheme | seed | " + " | ".join(show) + " | DEM grain-steps | wall (s) |", "|" + "---|" * (len(show) + 4)]
     for r in results:
         lines.append(f"| {r['scheme']} | {r['seed']} | " + " | ".join(
             f"{r[c]:.0f}" if c in COLS[:5] else f"{r[c]:.4f}" if c == "porosity" else f"{100 * r[c]:+.2f} %" for c in show)
-            + f" | {r['wall_s']:.0f} |")
-    for s in SCHEMES:
+            + f" | {100 * r['dem_grain_fraction']:.3f} % | {r['wall_s']:.0f} |")
+    for s in schemes:
         rs = [r for r in results if r["scheme"] == s]
         lines.append(f"| {s}: mean ± std | | " + " | ".join(
-            f"{np.mean([r[c] for r in rs]):.4g} ± {np.std([r[c] for r in rs], ddof=1):.2g}" for c in show) + " | |")
-    (OUT / "breakup.md").write_text("\n".join(lines) + "\n")
+            f"{np.mean([r[c] for r in rs]):.4g} ± {np.std([r[c] for r in rs], ddof=1):.2g}" for c in show) + " | | |")
+    (OUT / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

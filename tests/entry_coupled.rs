@@ -468,3 +468,146 @@ fn the_growth_test_refuses_the_loose_aggregate_and_accepts_the_compressed_one() 
         }
     }
 }
+
+// ---- "partial-rigid": settled fragments as rigid bodies, lone grains ballistic (issue 19)
+
+mod partial_rigid {
+    use dustball::config::Config;
+    use dustball::dem::contact::{effective_modulus, equilibrium_overlap};
+    use dustball::dem::system::Grains;
+    use dustball::entry::coupled::islands::IslandMotion;
+    use dustball::entry::coupled::mechanics::{DemMotion, Mechanics, Population};
+    use dustball::entry::coupled::Setup;
+
+    const R: f64 = 30e-6;
+
+    fn setup() -> (Config, Setup) {
+        let cfg = Config::default();
+        let s = Setup::new(&cfg, R).unwrap();
+        (cfg, s)
+    }
+
+    fn delta_eq(cfg: &Config) -> f64 {
+        let m = &cfg.material;
+        equilibrium_overlap(m.surface_energy_J_m2, effective_modulus(m.youngs_modulus_Pa, m.poisson_ratio), R / 2.0)
+    }
+
+    /// A bonded pair along x at its equilibrium overlap, centred at `c`, in
+    /// the rigid motion (`v`, `w`), then lone grains.
+    fn scene(cfg: &Config, pairs: &[([f64; 3], [f64; 3], [f64; 3])], lone: &[([f64; 3], [f64; 3])]) -> Grains {
+        let half = R - 0.5 * delta_eq(cfg);
+        let mut x = vec![];
+        let mut motion = vec![];
+        for &(c, v, w) in pairs {
+            for s in [-1.0, 1.0] {
+                let r = [s * half, 0.0, 0.0];
+                x.push([c[0] + r[0], c[1], c[2]]);
+                let wr = [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]];
+                motion.push(([v[0] + wr[0], v[1] + wr[1], v[2] + wr[2]], w));
+            }
+        }
+        for &(p, v) in lone {
+            x.push(p);
+            motion.push((v, [0.0; 3]));
+        }
+        let n = x.len();
+        let mut g = Grains::new(x, vec![R; n], cfg.material.grain_density_kg_m3);
+        for (i, (v, w)) in motion.into_iter().enumerate() {
+            g.velocity[i] = v;
+            g.angular_velocity[i] = w;
+        }
+        g
+    }
+
+    fn steps(cfg: &Config, m: &mut dyn Mechanics, g: &mut Grains, n: usize) -> Vec<Population> {
+        let dt = cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
+        (0..n)
+            .map(|_| {
+                m.step(g, vec![[0.0; 3]; g.len()], dt).unwrap();
+                m.population()
+            })
+            .collect()
+    }
+
+    fn rel(a: [f64; 3], b: [f64; 3]) -> f64 {
+        let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        d / (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt()
+    }
+
+    /// An isolated system (no loads) of two spinning bonded pairs and a lone
+    /// grain, far apart: the lone grain goes ballistic after one step, each
+    /// pair becomes a rigid cluster once its creep stops growing, and the
+    /// momentum and angular momentum (orbital + spin) of the whole system stay
+    /// what they were to round-off, through the DEM steps and the sleeping.
+    #[test]
+    fn isolated_fragments_fall_asleep_and_conserve_momentum_and_angular_momentum() {
+        let (cfg, s) = setup();
+        let mut g = scene(
+            &cfg,
+            &[([0.0; 3], [0.02, 0.0, 0.0], [0.0, 0.0, 50.0]), ([0.0, 300e-6, 0.0], [-0.02, 0.01, 0.0], [10.0, 0.0, 3.0])],
+            &[([0.0, -300e-6, 0.0], [0.0, -0.05, 0.01])],
+        );
+        let (p0, l0, e0) = (g.momentum(), g.angular_momentum(), g.kinetic_energy());
+        let mut m = IslandMotion::new(&s, &g);
+        let pop = steps(&cfg, &mut m, &mut g, 40);
+        assert_eq!(pop[0].ballistic_grains, 1, "{:?}", pop[0]);
+        let last = *pop.last().unwrap();
+        assert_eq!(last, Population { dem_grains: 0, rigid_clusters: 2, ballistic_grains: 1 }, "{pop:?}");
+        let (p, l, e) = (g.momentum(), g.angular_momentum(), g.kinetic_energy());
+        assert!(rel(p, p0) < 1e-13, "momentum {p:?} against {p0:?}");
+        assert!(rel(l, l0) < 1e-12, "angular momentum {l:?} against {l0:?}");
+        // sleeping drops only the settled pairs' residual creep
+        assert!((e / e0 - 1.0).abs() < 1e-9, "kinetic energy {e} against {e0}");
+        assert_eq!(m.contacts().len(), 2, "the pairs' bonds are kept while they sleep");
+    }
+
+    /// A sleeping cluster hit by a free grain at 1 m/s: the pair sleeps as a
+    /// rigid cluster and the grain flies ballistic until it comes within
+    /// reach; then both wake and the DEM resolves the impact (at 1 m/s it
+    /// breaks the pair's bond, and the three grains fly on ballistic). The
+    /// outcome equals that of the DEM throughout.
+    #[test]
+    fn a_sleeping_cluster_hit_at_1_m_s_wakes_and_the_impact_equals_the_dem() {
+        let (cfg, s) = setup();
+        let g0 = scene(&cfg, &[([0.0; 3], [0.0; 3], [0.0; 3])], &[([0.0, 2.0 * R + 40e-6, 0.0], [0.0, -1.0, 0.0])]);
+        let (mut a, mut b) = (g0.clone(), g0.clone());
+        let mut islands = IslandMotion::new(&s, &a);
+        let pop = steps(&cfg, &mut islands, &mut a, 30);
+        let mut dem = DemMotion::new(&s, &mut b);
+        steps(&cfg, &mut dem, &mut b, 30);
+        assert!(pop.contains(&Population { dem_grains: 0, rigid_clusters: 1, ballistic_grains: 1 }), "{pop:?}");
+        let asleep = pop.iter().position(|p| p.rigid_clusters == 1).unwrap();
+        assert!(pop[asleep..].iter().any(|p| p.dem_grains == 3), "the impact woke both: {pop:?}");
+        let (ca, cb) = (islands.dem_counters().unwrap().0, dem.dem_counters().unwrap().0);
+        assert_eq!(
+            (ca.bonds, ca.bonds_formed, ca.bonds_broken, ca.supercritical_collisions),
+            (cb.bonds, cb.bonds_formed, cb.bonds_broken, cb.supercritical_collisions)
+        );
+        assert!(cb.bonds_formed + cb.bonds_broken > 0, "the grain hit the pair: {cb:?}");
+        for i in 0..3 {
+            for k in 0..3 {
+                assert!((a.position[i][k] - b.position[i][k]).abs() < 1e-12, "grain {i}: {:?} against {:?}", a.position[i], b.position[i]);
+                assert!((a.velocity[i][k] - b.velocity[i][k]).abs() < 1e-7, "grain {i}: {:?} against {:?}", a.velocity[i], b.velocity[i]);
+            }
+        }
+    }
+
+    /// While no grain sleeps (one piece whose creep grows, at 200 km), the
+    /// partial-rigid run is the DEM's bit for bit.
+    #[test]
+    fn partial_rigid_equals_the_dem_while_nothing_sleeps() {
+        let mut cfg = super::small_config(1.5e-7, 200e3);
+        cfg.coupling.mechanics = dustball::config::Mechanics::Dem;
+        cfg.entry.max_dem_time_s = Some(5e-5);
+        let d = super::run(&cfg);
+        cfg.coupling.mechanics = dustball::config::Mechanics::PartialRigid;
+        cfg.coupling.rigid_max_deformation_m = Some(1e-6);
+        let p = super::run(&cfg);
+        assert_eq!(d.record.history.len(), p.record.history.len());
+        for (a, b) in d.record.history.iter().zip(&p.record.history) {
+            assert_eq!((a.time_s, a.centre_m, a.creep_speed_m_s, a.bonds), (b.time_s, b.centre_m, b.creep_speed_m_s, b.bonds));
+            assert_eq!((b.dem_grains, b.rigid_clusters, b.ballistic_grains), (a.grains_in_domain, 0, 0));
+        }
+        assert_eq!(d.grains.body, p.grains.body);
+    }
+}

@@ -540,6 +540,12 @@ pub enum Mechanics {
     Dem,
     /// Rigid body throughout (no break-up: for tests and comparisons).
     Rigid,
+    /// `"auto"`, and in its DEM phase only the grains whose contacts move are
+    /// integrated: a fragment that has settled and has nothing within reach
+    /// flies as its own rigid body, a lone grain with nothing within reach
+    /// ballistic; both rejoin the DEM when a grain comes within reach, and at
+    /// every boundary (docs/model.md, "Partial-rigid").
+    PartialRigid,
 }
 
 /// How the meteoroid breaks up in the entry stage.

@@ -163,11 +163,17 @@ impl RigidBody {
     /// Writes the rigid motion into the grains: positions, velocities
     /// v = V + ω × r and angular velocities ω.
     pub fn write_grains(&self, g: &mut Grains) {
+        self.write_grains_at(g, &(0..g.len()).collect::<Vec<_>>());
+    }
+
+    /// The same into the grains `idx` of a larger set (the body's grains, in
+    /// the order it was made from).
+    pub fn write_grains_at(&self, g: &mut Grains, idx: &[usize]) {
         let w = v(self.angular_velocity());
         let (c, vc) = (v(self.centre_m), v(self.velocity_m_s));
         let m = self.rotation.to_rotation_matrix();
-        for i in 0..g.len() {
-            let r = m * self.body_positions[i];
+        for (b, &i) in self.body_positions.iter().zip(idx) {
+            let r = m * b;
             g.position[i] = arr(c + r);
             g.velocity[i] = arr(vc + w.cross(&r));
             g.angular_velocity[i] = arr(w);

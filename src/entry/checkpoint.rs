@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 /// old one used to be read as garbage: a length prefix of 4e18 bytes).
 const MAGIC: &[u8; 16] = b"dustball-ckpt\0\0\0";
 /// Raise when `State` (or the view-factor file) changes its serialised form.
-pub const FORMAT_VERSION: u32 = 3;
+/// 4: the history rows' `dem_grains`, `rigid_clusters`, `ballistic_grains`.
+pub const FORMAT_VERSION: u32 = 4;
 
 /// bincode as `bincode::serialize_into` writes it (fixed-width integers,
 /// trailing bytes allowed), reading at most `limit` bytes: a corrupt length

@@ -58,6 +58,12 @@ pub struct HistoryRow {
     pub temperature_max_K: f64,
     pub mass_lost_kg: f64,
     pub rigid: bool,
+    /// Grains the DEM integrated in this step, rigid bodies that carried the
+    /// others (the whole aggregate, or settled fragments under
+    /// `"partial-rigid"`), and lone grains flown ballistic.
+    pub dem_grains: u32,
+    pub rigid_clusters: u32,
+    pub ballistic_grains: u32,
     pub flow_solutions: u32,
     pub flow_rescalings: u32,
     pub view_factor_solutions: u32,
@@ -188,6 +194,9 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             ("temperature_max_K", f(&|r| r.temperature_max_K)),
             ("mass_lost_kg", f(&|r| r.mass_lost_kg)),
             ("rigid", ColumnData::Bool(rows.iter().map(|r| r.rigid).collect())),
+            ("dem_grains", u(&|r| r.dem_grains)),
+            ("rigid_clusters", u(&|r| r.rigid_clusters)),
+            ("ballistic_grains", u(&|r| r.ballistic_grains)),
             ("flow_solutions", u(&|r| r.flow_solutions)),
             ("flow_rescalings", u(&|r| r.flow_rescalings)),
             ("view_factor_solutions", u(&|r| r.view_factor_solutions)),
@@ -243,6 +252,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
         (f("wall_flow_s"), f("wall_view_factors_s"), f("wall_dem_s"), f("wall_rigid_s"), f("wall_heat_s"), f("wall_total_s"));
     // columns added since (a history of an older version lacks them)
     let opt = |c: &str, i: usize| if t.has(c) { t.f64(c)[i] } else { f64::NAN };
+    let opt_u = |c: &str, i: usize| if t.has(c) { t.u32(c)[i] } else { 0 };
     Ok((0..t.rows)
         .map(|i| HistoryRow {
             time_s: time[i],
@@ -268,6 +278,9 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             temperature_max_K: tmax[i],
             mass_lost_kg: lost[i],
             rigid: rigid[i],
+            dem_grains: opt_u("dem_grains", i),
+            rigid_clusters: opt_u("rigid_clusters", i),
+            ballistic_grains: opt_u("ballistic_grains", i),
             flow_solutions: sol[i],
             flow_rescalings: resc[i],
             view_factor_solutions: vfs[i],

@@ -13,7 +13,8 @@ HISTORY = {
     "deceleration_m_s2": F64, "porosity": F64, "radius_of_gyration_m": F64, "creep_speed_m_s": F64, "bonds": U32, "bonds_formed": U32, "bonds_broken": U32,
     "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
-    "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "flow_solutions": U32, "flow_rescalings": U32,
+    "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "dem_grains": U32,
+    "rigid_clusters": U32, "ballistic_grains": U32, "flow_solutions": U32, "flow_rescalings": U32,
     "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
     "wall_rigid_s": F64, "wall_heat_s": F64, "wall_loads_s": F64, "wall_bookkeeping_s": F64, "wall_output_s": F64, "wall_total_s": F64,
 }
@@ -40,6 +41,12 @@ def test_history_loads_and_is_physical(small_run):
     assert (df["temperature_min_K"] <= df["temperature_mean_K"] * (1 + 1e-12)).all()
     assert (df["temperature_mean_K"] <= df["temperature_max_K"] * (1 + 1e-12)).all()
     assert (np.diff(df["grains_in_domain"].astype(int)) <= 0).all()
+    # every grain is carried by one model: the DEM, a rigid body or a ballistic flight
+    rigid = df[df.rigid]
+    assert (rigid.rigid_clusters == 1).all() and (rigid.dem_grains == 0).all() and (rigid.ballistic_grains == 0).all()
+    dem = df[~df.rigid]
+    assert (dem.dem_grains + dem.ballistic_grains <= dem.grains_in_domain).all()
+    assert ((dem.rigid_clusters > 0) | (dem.dem_grains + dem.ballistic_grains == dem.grains_in_domain)).all()
     # the wall times are cumulative
     for c in [c for c in df.columns if c.startswith("wall_")]:
         assert (np.diff(df[c]) >= 0).all(), c

@@ -37,6 +37,17 @@ pub trait Mechanics {
     /// The rms creep speed of all grains (m/s) now and before the last step
     /// (`None` for a rigid body).
     fn creep(&self) -> Option<(f64, f64)>;
+    /// How the last step moved the grains.
+    fn population(&self) -> Population;
+}
+
+/// How a step moved the grains (the history's `dem_grains`, `rigid_clusters`
+/// and `ballistic_grains`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Population {
+    pub dem_grains: u32,
+    pub rigid_clusters: u32,
+    pub ballistic_grains: u32,
 }
 
 /// The aggregate as one rigid body (`dem::rigid`): its contacts do not change.
@@ -80,6 +91,9 @@ impl Mechanics for RigidMotion {
     fn creep(&self) -> Option<(f64, f64)> {
         None
     }
+    fn population(&self) -> Population {
+        Population { dem_grains: 0, rigid_clusters: 1, ballistic_grains: 0 }
+    }
 }
 
 /// Every grain in the DEM (`dem::system`), `coupling.dem_steps_per_transient_step`
@@ -93,18 +107,28 @@ pub struct DemMotion {
     previous: Counters,
     /// The rms creep speed of all grains (m/s) now and before the last step.
     creep_m_s: (f64, f64),
+    /// Grains it integrates (its own set is lent back between steps).
+    grains: usize,
 }
 
 impl DemMotion {
     /// A DEM from the grains as they are (contacts present are bonds).
     pub fn new(setup: &Setup, grains: &mut DemGrains) -> Self {
         let cfg = &setup.cfg;
-        let creep = creep_speed(grains);
+        let (creep, n) = (creep_speed(grains), grains.len());
         let mut dem = Dem::new(setup.law, std::mem::take(grains), cfg.dem.time_step_s, setup.sticking_speed_m_s);
         let contacts = dem.contacts();
         std::mem::swap(&mut dem.grains, grains);
         let c = dem.counters;
-        DemMotion { dem, steps: cfg.coupling.dem_steps_per_transient_step, contacts, start: c, previous: c, creep_m_s: (creep, creep) }
+        DemMotion {
+            dem,
+            steps: cfg.coupling.dem_steps_per_transient_step,
+            contacts,
+            start: c,
+            previous: c,
+            creep_m_s: (creep, creep),
+            grains: n,
+        }
     }
 }
 
@@ -151,6 +175,9 @@ impl Mechanics for DemMotion {
     fn creep(&self) -> Option<(f64, f64)> {
         Some(self.creep_m_s)
     }
+    fn population(&self) -> Population {
+        Population { dem_grains: self.grains as u32, rigid_clusters: 0, ballistic_grains: 0 }
+    }
 }
 
 /// The mechanics of the next transient, for the state at a boundary.
@@ -159,6 +186,8 @@ pub fn begin(setup: &Setup, state: &mut State) -> Box<dyn Mechanics> {
     state.grains.body.external_force.fill([0.0; 3]);
     if state.mechanics.rigid {
         Box::new(RigidMotion::new(&state.grains.body))
+    } else if setup.cfg.coupling.mechanics == Choice::PartialRigid {
+        Box::new(super::islands::IslandMotion::new(setup, &state.grains.body))
     } else {
         Box::new(DemMotion::new(setup, &mut state.grains.body))
     }
@@ -226,7 +255,7 @@ pub fn policy(choice: Choice) -> Box<dyn MechanicsPolicy> {
     match choice {
         Choice::Rigid => Box::new(Always { rigid: true }),
         Choice::Dem => Box::new(Always { rigid: false }),
-        Choice::Auto => Box::new(Probe),
+        Choice::Auto | Choice::PartialRigid => Box::new(Probe),
     }
 }
 

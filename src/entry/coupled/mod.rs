@@ -28,6 +28,7 @@
 //! Each stage is stamped by one [`timer::Timer`]; the breakdown goes into the
 //! history and the summary.
 
+pub mod islands;
 pub mod measure;
 pub mod mechanics;
 pub mod state;
@@ -279,6 +280,7 @@ fn record(
     let idx: Vec<usize> = (0..g.len()).filter(|&i| labels[i] == 0).collect();
     let gyration = radius_of_gyration(idx.iter().map(|&i| (g.body.position[i], g.body.mass[i])));
     let (rot, creep) = mech.fragment_motion(&g.body, &idx);
+    let pop = mech.population();
     if !mech.rigid() {
         // porosity when the time crosses a multiple of the interval
         // (stateless, so a resumed run measures at the same times)
@@ -319,6 +321,9 @@ fn record(
         temperature_max_K: t_max,
         mass_lost_kg: state.budget.mass_ablated_kg,
         rigid: mech.rigid(),
+        dem_grains: pop.dem_grains,
+        rigid_clusters: pop.rigid_clusters,
+        ballistic_grains: pop.ballistic_grains,
         flow_solutions: state.counts.flow_solutions as u32,
         flow_rescalings: state.counts.rescalings as u32,
         view_factor_solutions: state.counts.view_factor_solutions as u32,

@@ -1,0 +1,371 @@
+//! `coupling.mechanics = "partial-rigid"` in the DEM phase: integrate only the
+//! grains whose contacts move (issue 19; rapier's island sleeping).
+//!
+//! After every transient step the grains are sorted into three kinds:
+//! - **DEM grains**, in one [`Dem`] (all of them at the start of a transient);
+//! - **rigid clusters**: a fragment of the DEM (a connected component of its
+//!   contacts) that has *settled* — its contacts unchanged over the step and
+//!   its rms creep relative to its own rigid motion below
+//!   `coupling.rigid_creep_speed_m_s` and not above its value one step before
+//!   (the whole aggregate's hand-back test, per fragment) — and that has no
+//!   other grain within reach. It flies as one [`RigidBody`] under the sum of
+//!   its grains' loads at the transient step;
+//! - **ballistic grains**: a lone grain with no other grain within reach,
+//!   moved under its load by velocity Verlet at the transient step (exact
+//!   for the load held over the step, as the DEM holds it).
+//!
+//! "Within reach": a surface gap below the DEM's skin plus twice the distance
+//! the pair can close in one transient step at its relative speed and
+//! acceleration. A sleeping cluster or grain wakes (rejoins the DEM, with its
+//! rigid velocities, so no energy changes) when a grain comes within reach;
+//! every boundary wakes everything, since a new flow solution changes the
+//! loads inside a cluster, which its rigid body cannot feel (docs/model.md,
+//! "Partial-rigid"). Sleeping drops the settled fragment's residual creep
+//! (below `rigid_creep_speed_m_s`) and keeps its momentum and angular
+//! momentum exactly. While no grain sleeps, this is the DEM bit for bit.
+
+use std::collections::HashMap;
+
+use super::measure::{creep_speed, fragments};
+use super::mechanics::{Contact, Mechanics, Population};
+use super::state::Counts;
+use super::timer::Stage;
+use super::Setup;
+use crate::dem::contact::ringl_urbassek::ContactLaw;
+use crate::dem::rigid::RigidBody;
+use crate::dem::system::{touching_pairs, Counters, Dem, Grains as DemGrains};
+use crate::error::Result;
+use crate::geometry::vec3::V3;
+
+/// A group of grains that does not take DEM steps.
+struct Island {
+    /// Canonical grain indices.
+    members: Vec<usize>,
+    /// `None`: one ballistic grain.
+    body: Option<RigidBody>,
+    /// Its contacts (canonical indices): fixed while it sleeps.
+    contacts: Vec<Contact>,
+}
+
+/// The DEM phase of `"partial-rigid"`.
+pub struct IslandMotion {
+    law: ContactLaw,
+    dem_dt: f64,
+    sticking_speed_m_s: f64,
+    steps: u64,
+    creep_limit_m_s: f64,
+    /// The DEM of the awake grains (`None` when every grain sleeps) and their
+    /// canonical indices, in the DEM's order.
+    dem: Option<Dem>,
+    awake: Vec<usize>,
+    islands: Vec<Island>,
+    contacts: Vec<Contact>,
+    /// Counter increments of the DEMs this transient has retired, and the
+    /// counters of the current one at its start.
+    retired: Counters,
+    dem_start: Counters,
+    previous: Counters,
+    creep_m_s: (f64, f64),
+    /// Each DEM fragment's creep (m/s) and contact count after the last step,
+    /// keyed by its smallest canonical grain index.
+    fragment_creep: HashMap<usize, (f64, usize)>,
+}
+
+impl IslandMotion {
+    /// Every grain awake: the DEM of all grains, as `DemMotion` makes it.
+    pub fn new(setup: &Setup, grains: &DemGrains) -> Self {
+        let cfg = &setup.cfg;
+        let awake: Vec<usize> = (0..grains.len()).collect();
+        let dem = Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s);
+        let contacts = dem.contacts();
+        let c = dem.counters;
+        let creep = creep_speed(grains);
+        IslandMotion {
+            law: setup.law,
+            dem_dt: cfg.dem.time_step_s,
+            sticking_speed_m_s: setup.sticking_speed_m_s,
+            steps: cfg.coupling.dem_steps_per_transient_step,
+            creep_limit_m_s: cfg.coupling.rigid_creep_speed_m_s,
+            dem: Some(dem),
+            awake,
+            islands: vec![],
+            contacts,
+            retired: Counters::default(),
+            dem_start: c,
+            previous: c,
+            creep_m_s: (creep, creep),
+            fragment_creep: HashMap::new(),
+        }
+    }
+
+    /// The counters of the whole set: bonds now (DEM and islands), events so far.
+    fn totals(&self) -> Counters {
+        let mut t = self.retired;
+        if let Some(d) = &self.dem {
+            let (c, s) = (d.counters, self.dem_start);
+            t.bonds_formed += c.bonds_formed - s.bonds_formed;
+            t.bonds_broken += c.bonds_broken - s.bonds_broken;
+            t.subcritical_collisions += c.subcritical_collisions - s.subcritical_collisions;
+            t.supercritical_collisions += c.supercritical_collisions - s.supercritical_collisions;
+            t.neighbour_rebuilds += c.neighbour_rebuilds - s.neighbour_rebuilds;
+            t.steps += c.steps - s.steps;
+            t.bonds = c.bonds;
+            t.yielding_contacts = c.yielding_contacts;
+        } else {
+            t.bonds = 0;
+            t.yielding_contacts = 0;
+        }
+        t.bonds += self.islands.iter().map(|s| s.contacts.len() as u64).sum::<u64>();
+        t
+    }
+
+    /// Moves every sleeping island by `dt` under its grains' loads.
+    fn move_islands(&mut self, grains: &mut DemGrains, dt: f64) {
+        for isl in &mut self.islands {
+            match &mut isl.body {
+                Some(b) => {
+                    let f: Vec<V3> = isl.members.iter().map(|&i| grains.external_force[i]).collect();
+                    let (force, torque) = b.loads(&f);
+                    b.step(force, torque, dt);
+                    b.write_grains_at(grains, &isl.members);
+                }
+                None => {
+                    let i = isl.members[0];
+                    let a = grains.external_force[i].map(|f| f * grains.inv_mass[i]);
+                    for k in 0..3 {
+                        grains.velocity[i][k] += 0.5 * dt * a[k];
+                        grains.position[i][k] += dt * grains.velocity[i][k];
+                        grains.velocity[i][k] += 0.5 * dt * a[k];
+                    }
+                }
+            }
+        }
+    }
+
+    /// For each grain, the group it is in: its island's index, or
+    /// `islands.len() + fragment label` for a DEM grain (fragments of the
+    /// DEM's contacts).
+    fn groups(&self, n: usize, dem_labels: &[u32]) -> Vec<usize> {
+        let mut group = vec![usize::MAX; n];
+        for (k, isl) in self.islands.iter().enumerate() {
+            for &i in &isl.members {
+                group[i] = k;
+            }
+        }
+        for (a, &i) in self.awake.iter().enumerate() {
+            group[i] = self.islands.len() + dem_labels[a] as usize;
+        }
+        group
+    }
+
+    /// After a step: wakes the islands something has come within reach of,
+    /// puts the DEM's isolated settled fragments and lone grains to sleep.
+    fn regroup(&mut self, grains: &DemGrains, dt: f64) {
+        let n = grains.len();
+        let dem_contacts: Vec<Contact> = self.dem.as_ref().map(|d| d.contacts()).unwrap_or_default();
+        let (dem_labels, dem_sizes) = fragments(self.awake.len(), &dem_contacts);
+        let group = self.groups(n, &dem_labels);
+        let near = groups_within_reach(grains, &group, skin(grains), dt);
+        let n_isl = self.islands.len();
+        // islands that something reached wake
+        let wake: Vec<bool> = (0..n_isl).map(|k| near[k]).collect();
+        // the DEM's fragments: contacts per fragment, members
+        let mut members: Vec<Vec<usize>> = vec![vec![]; dem_sizes.len()];
+        for (a, &i) in self.awake.iter().enumerate() {
+            members[dem_labels[a] as usize].push(i);
+        }
+        let mut n_contacts = vec![0usize; dem_sizes.len()];
+        for c in &dem_contacts {
+            n_contacts[dem_labels[c.0 as usize] as usize] += 1;
+        }
+        let mut creep_now = HashMap::new();
+        let mut sleep = vec![false; dem_sizes.len()];
+        for (f, m) in members.iter().enumerate() {
+            if near[n_isl + f] {
+                continue;
+            }
+            if m.len() == 1 {
+                sleep[f] = true;
+                continue;
+            }
+            let c = creep_speed(&grains.permuted(m));
+            let key = m[0];
+            creep_now.insert(key, (c, n_contacts[f]));
+            if let Some(&(c_before, contacts_before)) = self.fragment_creep.get(&key) {
+                sleep[f] = c < self.creep_limit_m_s && c <= c_before && contacts_before == n_contacts[f];
+            }
+        }
+        self.fragment_creep = creep_now;
+        if !wake.iter().any(|&w| w) && !sleep.iter().any(|&s| s) {
+            return;
+        }
+        // the new sorting
+        let mut awake: Vec<usize> = vec![];
+        let mut islands = vec![];
+        for (k, isl) in std::mem::take(&mut self.islands).into_iter().enumerate() {
+            if wake[k] {
+                awake.extend(&isl.members);
+            } else {
+                islands.push(isl);
+            }
+        }
+        for (f, m) in members.into_iter().enumerate() {
+            if !sleep[f] {
+                awake.extend(&m);
+                continue;
+            }
+            let sub = grains.permuted(&m);
+            let contacts =
+                touching_pairs(&sub).into_iter().map(|(i, j, d, r)| (m[i as usize] as u32, m[j as usize] as u32, d, r)).collect();
+            let body = (m.len() > 1).then(|| RigidBody::from_grains(&sub));
+            islands.push(Island { members: m, body, contacts });
+        }
+        awake.sort_unstable();
+        // retire the DEM, start the awake grains' one
+        self.retired = self.totals();
+        self.retired.bonds = 0;
+        self.islands = islands;
+        self.awake = awake;
+        self.dem = (!self.awake.is_empty()).then(|| Dem::new(self.law, grains.permuted(&self.awake), self.dem_dt, self.sticking_speed_m_s));
+        self.dem_start = self.dem.as_ref().map(|d| d.counters).unwrap_or_default();
+        // fragment keys follow the new DEM order
+        let keep: std::collections::HashSet<usize> = self.awake.iter().copied().collect();
+        self.fragment_creep.retain(|k, _| keep.contains(k));
+    }
+
+    fn collect_contacts(&mut self) {
+        let mut c: Vec<Contact> = match &self.dem {
+            Some(d) => {
+                d.contacts().into_iter().map(|(i, j, o, r)| (self.awake[i as usize] as u32, self.awake[j as usize] as u32, o, r)).collect()
+            }
+            None => vec![],
+        };
+        for isl in &self.islands {
+            c.extend(&isl.contacts);
+        }
+        self.contacts = c;
+    }
+}
+
+/// The DEM's Verlet skin for these grains (m).
+fn skin(g: &DemGrains) -> f64 {
+    0.1 * g.radius.iter().cloned().fold(0.0, f64::max)
+}
+
+/// For each group (indexed as in `group`), whether a grain of another group
+/// is within reach of one of its grains: a surface gap below `skin` plus
+/// twice what the pair can close in `dt` at its relative speed and
+/// acceleration. A cell grid of the grains, O(n).
+fn groups_within_reach(g: &DemGrains, group: &[usize], skin: f64, dt: f64) -> Vec<bool> {
+    let n = g.len();
+    let groups = group.iter().copied().max().map_or(0, |m| m + 1);
+    let mut near = vec![false; groups];
+    if n < 2 {
+        return near;
+    }
+    let accel: Vec<V3> = (0..n).map(|i| g.external_force[i].map(|f| f * g.inv_mass[i])).collect();
+    let closing = |i: usize, j: usize| -> f64 {
+        let dv = crate::geometry::vec3::norm([
+            g.velocity[i][0] - g.velocity[j][0],
+            g.velocity[i][1] - g.velocity[j][1],
+            g.velocity[i][2] - g.velocity[j][2],
+        ]);
+        let da = crate::geometry::vec3::norm([accel[i][0] - accel[j][0], accel[i][1] - accel[j][1], accel[i][2] - accel[j][2]]);
+        2.0 * (dv * dt + 0.5 * da * dt * dt)
+    };
+    let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
+    let v_max = (0..n).map(|i| crate::geometry::vec3::norm(g.velocity[i])).fold(0.0, f64::max);
+    let a_max = accel.iter().map(|a| crate::geometry::vec3::norm(*a)).fold(0.0, f64::max);
+    let cell = 2.0 * r_max + skin + 2.0 * (2.0 * v_max * dt + a_max * dt * dt);
+    let key = |p: &V3| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64);
+    let mut cells: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    for (i, p) in g.position.iter().enumerate() {
+        cells.entry(key(p)).or_default().push(i);
+    }
+    for i in 0..n {
+        let (cx, cy, cz) = key(&g.position[i]);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = cells.get(&(cx + dx, cy + dy, cz + dz)) else { continue };
+                    for &j in list {
+                        if j <= i || group[i] == group[j] || (near[group[i]] && near[group[j]]) {
+                            continue;
+                        }
+                        let d = crate::geometry::vec3::distance(g.position[i], g.position[j]);
+                        if d - g.radius[i] - g.radius[j] < skin + closing(i, j) {
+                            near[group[i]] = true;
+                            near[group[j]] = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    near
+}
+
+impl Mechanics for IslandMotion {
+    fn rigid(&self) -> bool {
+        false
+    }
+    fn stage(&self) -> Stage {
+        Stage::Dem
+    }
+    fn step(&mut self, grains: &mut DemGrains, loads: Vec<V3>, dt: f64) -> Result<()> {
+        grains.external_force = loads;
+        self.previous = self.totals();
+        if let Some(dem) = &mut self.dem {
+            // the ablation changes masses between steps; positions and velocities are the DEM's own
+            let d = &mut dem.grains;
+            for (a, &i) in self.awake.iter().enumerate() {
+                d.external_force[a] = grains.external_force[i];
+                d.mass[a] = grains.mass[i];
+                d.inv_mass[a] = grains.inv_mass[i];
+                d.inv_inertia[a] = grains.inv_inertia[i];
+            }
+            dem.run(self.steps)?;
+            let d = &dem.grains;
+            for (a, &i) in self.awake.iter().enumerate() {
+                grains.position[i] = d.position[a];
+                grains.velocity[i] = d.velocity[a];
+                grains.angular_velocity[i] = d.angular_velocity[a];
+            }
+        }
+        self.move_islands(grains, dt);
+        self.creep_m_s = (creep_speed(grains), self.creep_m_s.0);
+        self.regroup(grains, dt);
+        self.collect_contacts();
+        Ok(())
+    }
+    fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+    fn count(&self, counts: &mut Counts, at_start: &Counts) {
+        let c = self.totals();
+        counts.bonds = c.bonds;
+        counts.bonds_formed = at_start.bonds_formed + c.bonds_formed;
+        counts.bonds_broken = at_start.bonds_broken + c.bonds_broken;
+        counts.supercritical = at_start.supercritical + c.supercritical_collisions;
+        counts.yielding = c.yielding_contacts;
+    }
+    fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {
+        let sub = grains.permuted(idx);
+        let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
+        (rot, creep_speed(&sub))
+    }
+    fn dem_counters(&self) -> Option<(Counters, Counters)> {
+        Some((self.totals(), self.previous))
+    }
+    fn creep(&self) -> Option<(f64, f64)> {
+        Some(self.creep_m_s)
+    }
+    fn population(&self) -> Population {
+        let ballistic = self.islands.iter().filter(|s| s.body.is_none()).count() as u32;
+        Population {
+            dem_grains: self.awake.len() as u32,
+            rigid_clusters: self.islands.len() as u32 - ballistic,
+            ballistic_grains: ballistic,
+        }
+    }
+}
