@@ -592,6 +592,62 @@ mod partial_rigid {
         }
     }
 
+    /// A pair under a steady load that pulls its grains apart (1e-9 N each,
+    /// far below the adhesion) and a lone grain, with the mechanics made
+    /// again every 3 steps, as at each boundary: the pair falls asleep and
+    /// wakes over and over. Against the DEM throughout the grains stay
+    /// within 1e-12 m, and the kinetic energy does not grow beyond the work
+    /// of the loads.
+    #[test]
+    fn a_pair_that_sleeps_and_wakes_repeatedly_under_a_steady_load_does_not_drift() {
+        let (cfg, s) = setup();
+        let g0 = scene(&cfg, &[([0.0; 3], [0.0; 3], [0.0; 3])], &[([0.0, 300e-6, 0.0], [0.0, 0.01, 0.0])]);
+        let loads = vec![[-1e-9, 2e-10, 0.0], [1e-9, 2e-10, 0.0], [0.0, 3e-10, 0.0]];
+        let dt = cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
+        let (mut a, mut b) = (g0.clone(), g0.clone());
+        let mut dem = DemMotion::new(&s, &mut b);
+        let mut slept = 0;
+        let mut work = 0.0;
+        for round in 0..8 {
+            let mut m = IslandMotion::new(&s, &a);
+            for _ in 0..3 {
+                let x0 = a.position.clone();
+                m.step(&mut a, loads.clone(), dt).unwrap();
+                work += (0..3).map(|i| (0..3).map(|k| loads[i][k] * (a.position[i][k] - x0[i][k])).sum::<f64>()).sum::<f64>();
+                dem.step(&mut b, loads.clone(), dt).unwrap();
+                slept += (m.population().rigid_clusters == 1) as usize;
+            }
+            assert_eq!(m.contacts().len(), 1, "round {round}: the bond holds");
+        }
+        assert!(slept >= 8, "the pair slept in {slept} of 24 steps");
+        for i in 0..3 {
+            for k in 0..3 {
+                assert!((a.position[i][k] - b.position[i][k]).abs() < 1e-12, "grain {i}: {:?} against {:?}", a.position[i], b.position[i]);
+            }
+        }
+        let e = a.kinetic_energy() - g0.kinetic_energy();
+        assert!(e <= work * (1.0 + 1e-6) + 1e-30, "kinetic energy gained {e:e} J, the loads did {work:e} J");
+    }
+
+    /// A step the impact cannot hold, after the grains woke: three lone
+    /// grains fly ballistic until grains 1 and 2 come within reach of each
+    /// other; the DEM of those two then stops at the impact and names them by
+    /// their `grain_id` (101 and 102), not by their index in the awake
+    /// subset (0 and 1).
+    #[test]
+    fn an_unresolved_impact_after_waking_names_the_grains_by_grain_id() {
+        let (cfg, mut s) = setup();
+        s.cfg.dem.time_step_s = 2e-7;
+        s.cfg.coupling.dem_steps_per_transient_step = 10;
+        let mut g =
+            scene(&cfg, &[], &[([0.0, -500e-6, 0.0], [0.0; 3]), ([0.0; 3], [0.0; 3]), ([0.0, 2.0 * R + 60e-6, 0.0], [0.0, -1.0, 0.0])]);
+        let mut m = IslandMotion::named(&s, &g, Some(&[100, 101, 102]));
+        let dt = 10.0 * 2e-7;
+        let err = (0..100).find_map(|_| m.step(&mut g, vec![[0.0; 3]; 3], dt).err()).expect("the impact is refused");
+        let msg = err.to_string();
+        assert!(msg.contains("grains 101 and 102 (grain_id)") && msg.contains("reduce dem.time_step_s"), "{msg}");
+    }
+
     /// While no grain sleeps (one piece whose creep grows, at 200 km), the
     /// partial-rigid run is the DEM's bit for bit.
     #[test]

@@ -304,6 +304,9 @@ pub struct Dem {
     /// A new contact of the last pair loop that the step resolves too coarsely:
     /// (steps to its deepest overlap, i, j).
     unresolved: Option<(f64, u32, u32)>,
+    /// The names its error messages give the grains (the coupled stage's
+    /// `grain_id`s); empty: their indices here.
+    grain_ids: Vec<u32>,
 }
 
 /// Fewest steps to the deepest overlap of a new contact (an elastic Hertz
@@ -449,6 +452,7 @@ impl Dem {
             fric_dw: vec![[0.0; 3]; n],
             v_pred: grains.velocity.clone(),
             unresolved: None,
+            grain_ids: vec![],
             grains,
         };
         d.rebuild();
@@ -476,6 +480,30 @@ impl Dem {
                 (p.i, p.j, (p.r_sum - d).max(0.0), k.r_red)
             })
             .collect()
+    }
+
+    /// Names the grains in error messages by `ids` (one per grain, in this
+    /// DEM's order: the coupled stage's `grain_id`s).
+    pub fn with_grain_ids(mut self, ids: Vec<u32>) -> Self {
+        assert_eq!(ids.len(), self.grains.len());
+        self.grain_ids = ids;
+        self
+    }
+
+    /// "grain 3", or "grain 3 (grain_id)" when the grains are named.
+    fn grain_name(&self, i: usize) -> String {
+        match self.grain_ids.get(i) {
+            Some(id) => format!("{id} (grain_id)"),
+            None => format!("{i}"),
+        }
+    }
+
+    /// "grains 3 and 4", or with `grain_id`s "grains 12 and 40 (grain_id)".
+    fn pair_name(&self, i: usize, j: usize) -> String {
+        match (self.grain_ids.get(i), self.grain_ids.get(j)) {
+            (Some(a), Some(b)) => format!("grains {a} and {b} (grain_id)"),
+            _ => format!("grains {i} and {j}"),
+        }
     }
 
     /// Pairs in the neighbour list.
@@ -830,8 +858,11 @@ impl Dem {
             if self.parallel { (0..g.len()).into_par_iter().with_min_len(CHUNK).find_first(bad) } else { (0..g.len()).find(bad) };
         if let Some(i) = first_bad {
             return Err(Error::Numerical(format!(
-                "DEM step {} (t = {} s, time step {} s): grain {i} has a non-finite state",
-                self.counters.steps, self.time_s, dt
+                "DEM step {} (t = {} s, time step {} s): grain {} has a non-finite state",
+                self.counters.steps,
+                self.time_s,
+                dt,
+                self.grain_name(i)
             )));
         }
         let (f, i, j) = self.worst_overlap();
@@ -839,11 +870,11 @@ impl Dem {
         if let Some((e0, s0)) = self.energy_prev {
             if energy - e0 > 0.1 * s0.max(scale).max(1e-300) {
                 let culprit = if f > 0.0 {
-                    format!("grains {i} and {j} overlap most")
+                    format!("{} overlap most", self.pair_name(i as usize, j as usize))
                 } else {
                     let sq = |a: &V3| a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
                     let k = (0..g.len()).max_by(|&a, &b| sq(&g.velocity[a]).total_cmp(&sq(&g.velocity[b]))).unwrap_or(0);
-                    format!("grain {k} is the fastest")
+                    format!("grain {} is the fastest", self.grain_name(k))
                 };
                 return Err(Error::Numerical(format!(
                     "DEM step {} (t = {} s, time step {} s): the energy jumped by {:.3e} J (scale {:.3e} J); \
@@ -859,9 +890,14 @@ impl Dem {
         self.energy_prev = Some((energy, scale));
         if f > self.max_overlap_fraction {
             return Err(Error::Numerical(format!(
-                "DEM step {} (t = {} s, time step {} s): grains {i} and {j} overlap by {:.3} of their reduced radius \
+                "DEM step {} (t = {} s, time step {} s): {} overlap by {:.3} of their reduced radius \
                  (limit {}); reduce dem.time_step_s",
-                self.counters.steps, self.time_s, dt, f, self.max_overlap_fraction
+                self.counters.steps,
+                self.time_s,
+                dt,
+                self.pair_name(i as usize, j as usize),
+                f,
+                self.max_overlap_fraction
             )));
         }
         Ok(())
@@ -1124,11 +1160,12 @@ impl Dem {
             let (a, b) = (i as usize, j as usize);
             let rel = [0, 1, 2].map(|k| g.velocity[a][k] - g.velocity[b][k]);
             return Err(Error::Numerical(format!(
-                "DEM step {} (t = {} s, time step {} s): grains {i} and {j} collide at {:.3} m/s, which the step resolves \
+                "DEM step {} (t = {} s, time step {} s): {} collide at {:.3} m/s, which the step resolves \
                  in only {steps:.1} steps to the deepest overlap (at least {MIN_COLLISION_STEPS} are needed); reduce dem.time_step_s",
                 self.counters.steps,
                 self.time_s,
                 dt,
+                self.pair_name(a, b),
                 norm(rel)
             )));
         }

@@ -58,6 +58,8 @@ pub struct IslandMotion {
     /// canonical indices, in the DEM's order.
     dem: Option<Dem>,
     awake: Vec<usize>,
+    /// Each grain's `grain_id` (or index), for the DEM's error messages.
+    ids: Vec<u32>,
     islands: Vec<Island>,
     contacts: Vec<Contact>,
     /// Counter increments of the DEMs this transient has retired, and the
@@ -74,9 +76,15 @@ pub struct IslandMotion {
 impl IslandMotion {
     /// Every grain awake: the DEM of all grains, as `DemMotion` makes it.
     pub fn new(setup: &Setup, grains: &DemGrains) -> Self {
+        Self::named(setup, grains, None)
+    }
+
+    /// The same, the DEM's error messages naming the grains by `ids` (`grain_id`).
+    pub fn named(setup: &Setup, grains: &DemGrains, ids: Option<&[u32]>) -> Self {
         let cfg = &setup.cfg;
         let awake: Vec<usize> = (0..grains.len()).collect();
-        let dem = Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s);
+        let ids: Vec<u32> = ids.map_or_else(|| (0..grains.len() as u32).collect(), |v| v.to_vec());
+        let dem = Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s).with_grain_ids(ids.clone());
         let contacts = dem.contacts();
         let c = dem.counters;
         let creep = creep_speed(grains);
@@ -88,6 +96,7 @@ impl IslandMotion {
             creep_limit_m_s: cfg.coupling.rigid_creep_speed_m_s,
             dem: Some(dem),
             awake,
+            ids,
             islands: vec![],
             contacts,
             retired: Counters::default(),
@@ -226,7 +235,9 @@ impl IslandMotion {
         self.retired.bonds = 0;
         self.islands = islands;
         self.awake = awake;
-        self.dem = (!self.awake.is_empty()).then(|| Dem::new(self.law, grains.permuted(&self.awake), self.dem_dt, self.sticking_speed_m_s));
+        let ids: Vec<u32> = self.awake.iter().map(|&i| self.ids[i]).collect();
+        self.dem = (!self.awake.is_empty())
+            .then(|| Dem::new(self.law, grains.permuted(&self.awake), self.dem_dt, self.sticking_speed_m_s).with_grain_ids(ids));
         self.dem_start = self.dem.as_ref().map(|d| d.counters).unwrap_or_default();
         // fragment keys follow the new DEM order
         let keep: std::collections::HashSet<usize> = self.awake.iter().copied().collect();

@@ -114,9 +114,17 @@ pub struct DemMotion {
 impl DemMotion {
     /// A DEM from the grains as they are (contacts present are bonds).
     pub fn new(setup: &Setup, grains: &mut DemGrains) -> Self {
+        Self::named(setup, grains, None)
+    }
+
+    /// The same, its error messages naming the grains by `ids` (`grain_id`).
+    pub fn named(setup: &Setup, grains: &mut DemGrains, ids: Option<&[u32]>) -> Self {
         let cfg = &setup.cfg;
         let (creep, n) = (creep_speed(grains), grains.len());
         let mut dem = Dem::new(setup.law, std::mem::take(grains), cfg.dem.time_step_s, setup.sticking_speed_m_s);
+        if let Some(ids) = ids {
+            dem = dem.with_grain_ids(ids.to_vec());
+        }
         let contacts = dem.contacts();
         std::mem::swap(&mut dem.grains, grains);
         let c = dem.counters;
@@ -187,9 +195,9 @@ pub fn begin(setup: &Setup, state: &mut State) -> Box<dyn Mechanics> {
     if state.mechanics.rigid {
         Box::new(RigidMotion::new(&state.grains.body))
     } else if setup.cfg.coupling.mechanics == Choice::PartialRigid {
-        Box::new(super::islands::IslandMotion::new(setup, &state.grains.body))
+        Box::new(super::islands::IslandMotion::named(setup, &state.grains.body, Some(&state.grains.id)))
     } else {
-        Box::new(DemMotion::new(setup, &mut state.grains.body))
+        Box::new(DemMotion::named(setup, &mut state.grains.body, Some(&state.grains.id)))
     }
 }
 
