@@ -648,6 +648,22 @@ mod partial_rigid {
         assert!(msg.contains("grains 101 and 102 (grain_id)") && msg.contains("reduce dem.time_step_s"), "{msg}");
     }
 
+    /// Two lone grains 20 µm apart at rest sleep (ballistic); then a load
+    /// far beyond what the last step's reach allowed for throws one through
+    /// the other within one transient step. The stage does not take the
+    /// overlap for an old bond: it stops and names the grains.
+    #[test]
+    fn a_grain_that_reaches_a_sleeping_one_within_one_step_is_an_error() {
+        let (cfg, s) = setup();
+        let mut g = scene(&cfg, &[], &[([0.0; 3], [0.0; 3]), ([0.0, 2.0 * R + 20e-6, 0.0], [0.0; 3])]);
+        let mut m = IslandMotion::named(&s, &g, Some(&[7, 8]));
+        let dt = cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
+        m.step(&mut g, vec![[0.0; 3]; 2], dt).unwrap();
+        assert_eq!(m.population().ballistic_grains, 2);
+        let err = m.step(&mut g, vec![[0.0; 3], [0.0, -1e-3, 0.0]], dt).unwrap_err().to_string();
+        assert!(err.contains("grains 7 and 8 (grain_id) touch") && err.contains("coupling.dem_steps_per_transient_step"), "{err}");
+    }
+
     /// While no grain sleeps (one piece whose creep grows, at 200 km), the
     /// partial-rigid run is the DEM's bit for bit.
     #[test]

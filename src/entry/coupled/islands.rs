@@ -34,7 +34,7 @@ use super::Setup;
 use crate::dem::contact::ringl_urbassek::ContactLaw;
 use crate::dem::rigid::RigidBody;
 use crate::dem::system::{touching_pairs, Counters, Dem, Grains as DemGrains};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::vec3::V3;
 
 /// A group of grains that does not take DEM steps.
@@ -169,13 +169,23 @@ impl IslandMotion {
 
     /// After a step: wakes the islands something has come within reach of,
     /// puts the DEM's isolated settled fragments and lone grains to sleep.
-    fn regroup(&mut self, grains: &DemGrains, dt: f64) {
+    /// A sleeping grain found already touching another group was not woken
+    /// in time (the pair closed more than the reach in one step): an error,
+    /// since the DEM would take the contact for an old bond.
+    fn regroup(&mut self, grains: &DemGrains, dt: f64) -> Result<()> {
         let n = grains.len();
         let dem_contacts: Vec<Contact> = self.dem.as_ref().map(|d| d.contacts()).unwrap_or_default();
         let (dem_labels, dem_sizes) = fragments(self.awake.len(), &dem_contacts);
         let group = self.groups(n, &dem_labels);
-        let near = groups_within_reach(grains, &group, skin(grains), dt);
         let n_isl = self.islands.len();
+        let (near, touching) = groups_within_reach(grains, &group, n_isl, skin(grains), dt);
+        if let Some((i, j)) = touching {
+            return Err(Error::Numerical(format!(
+                "partial-rigid: grains {} and {} (grain_id) touch, one of them asleep: it was not woken in time \
+                 (they closed more than the reach in one transient step); reduce coupling.dem_steps_per_transient_step",
+                self.ids[i], self.ids[j]
+            )));
+        }
         // islands that something reached wake
         let wake: Vec<bool> = (0..n_isl).map(|k| near[k]).collect();
         // the DEM's fragments: contacts per fragment, members
@@ -206,7 +216,7 @@ impl IslandMotion {
         }
         self.fragment_creep = creep_now;
         if !wake.iter().any(|&w| w) && !sleep.iter().any(|&s| s) {
-            return;
+            return Ok(());
         }
         // the new sorting
         let mut awake: Vec<usize> = vec![];
@@ -242,6 +252,7 @@ impl IslandMotion {
         // fragment keys follow the new DEM order
         let keep: std::collections::HashSet<usize> = self.awake.iter().copied().collect();
         self.fragment_creep.retain(|k, _| keep.contains(k));
+        Ok(())
     }
 
     fn collect_contacts(&mut self) {
@@ -266,13 +277,16 @@ fn skin(g: &DemGrains) -> f64 {
 /// For each group (indexed as in `group`), whether a grain of another group
 /// is within reach of one of its grains: a surface gap below `skin` plus
 /// twice what the pair can close in `dt` at its relative speed and
-/// acceleration. A cell grid of the grains, O(n).
-fn groups_within_reach(g: &DemGrains, group: &[usize], skin: f64, dt: f64) -> Vec<bool> {
+/// acceleration. Also the first pair of grains of two groups, one of them
+/// a sleeping island (a group below `islands`), that already touch. A cell
+/// grid of the grains, O(n).
+fn groups_within_reach(g: &DemGrains, group: &[usize], islands: usize, skin: f64, dt: f64) -> (Vec<bool>, Option<(usize, usize)>) {
     let n = g.len();
     let groups = group.iter().copied().max().map_or(0, |m| m + 1);
     let mut near = vec![false; groups];
+    let mut touching = None;
     if n < 2 {
-        return near;
+        return (near, touching);
     }
     let accel: Vec<V3> = (0..n).map(|i| g.external_force[i].map(|f| f * g.inv_mass[i])).collect();
     let closing = |i: usize, j: usize| -> f64 {
@@ -300,11 +314,14 @@ fn groups_within_reach(g: &DemGrains, group: &[usize], skin: f64, dt: f64) -> Ve
                 for dz in -1..=1 {
                     let Some(list) = cells.get(&(cx + dx, cy + dy, cz + dz)) else { continue };
                     for &j in list {
-                        if j <= i || group[i] == group[j] || (near[group[i]] && near[group[j]]) {
+                        if j <= i || group[i] == group[j] {
                             continue;
                         }
-                        let d = crate::geometry::vec3::distance(g.position[i], g.position[j]);
-                        if d - g.radius[i] - g.radius[j] < skin + closing(i, j) {
+                        let gap = crate::geometry::vec3::distance(g.position[i], g.position[j]) - g.radius[i] - g.radius[j];
+                        if gap < 0.0 && (group[i] < islands || group[j] < islands) && touching.is_none() {
+                            touching = Some((i.min(j), i.max(j)));
+                        }
+                        if gap < skin + closing(i, j) {
                             near[group[i]] = true;
                             near[group[j]] = true;
                         }
@@ -313,7 +330,7 @@ fn groups_within_reach(g: &DemGrains, group: &[usize], skin: f64, dt: f64) -> Ve
             }
         }
     }
-    near
+    (near, touching)
 }
 
 impl Mechanics for IslandMotion {
@@ -345,7 +362,7 @@ impl Mechanics for IslandMotion {
         }
         self.move_islands(grains, dt);
         self.creep_m_s = (creep_speed(grains), self.creep_m_s.0);
-        self.regroup(grains, dt);
+        self.regroup(grains, dt)?;
         self.collect_contacts();
         Ok(())
     }
