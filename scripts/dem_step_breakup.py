@@ -15,7 +15,8 @@ Usage: python3 scripts/dem_step_breakup.py [--height-m 120e3] [--time-s 2e-3]
 Writes runs/dem_step_breakup/breakup.json and breakup.md (other --schemes:
 breakup_<schemes>.json and .md). "partial-rigid" (issue 19) is the default
 step with coupling.mechanics = "partial-rigid"; its table also gives the share
-of grain-steps the DEM integrated.
+of grain-steps the DEM integrated. DUSTBALL_BREAKUP_DIR=<name> writes under
+runs/<name>/ instead.
 """
 import argparse
 import concurrent.futures as cf
@@ -31,7 +32,7 @@ import pandas as pd
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
-OUT = ROOT / "runs" / "dem_step_breakup"
+OUT = ROOT / "runs" / os.environ.get("DUSTBALL_BREAKUP_DIR", "dem_step_breakup")
 SCHEMES = {
     "default (implicit, 5e-9 s)": ['coupling.mechanics="dem"'],
     "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=1e-9"],

@@ -113,6 +113,10 @@ pub struct CoupledSummary {
     pub last_probe_predicted_deformation_m: f64,
     pub last_probe_growth_exponent: f64,
     pub bonds_broken: u64,
+    /// Of the grain-steps of the DEM phase, the share the DEM integrated (the
+    /// rest flew in rigid clusters or ballistic: `"partial-rigid"`); 1 with
+    /// `"dem"` or `"auto"`, null in the JSON without a DEM phase.
+    pub dem_grain_fraction: f64,
     pub snapshots: u32,
     pub initial_mass_kg: f64,
     pub mass_handed_over_kg: f64,
@@ -263,6 +267,15 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         last_probe_predicted_deformation_m: s.mechanics.predicted_deformation_m,
         last_probe_growth_exponent: s.mechanics.probe_growth_exponent,
         bonds_broken: s.counts.bonds_broken,
+        dem_grain_fraction: {
+            let dem = s.record.history.iter().filter(|r| !r.rigid);
+            let (integrated, all) = dem.fold((0u64, 0u64), |(a, b), r| (a + r.dem_grains as u64, b + r.grains_in_domain as u64));
+            if all > 0 {
+                integrated as f64 / all as f64
+            } else {
+                f64::NAN
+            }
+        },
         snapshots: s.record.snapshots,
         initial_mass_kg: b.initial_mass_kg,
         mass_handed_over_kg: b.mass_handed_over_kg,
