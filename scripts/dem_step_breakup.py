@@ -38,9 +38,12 @@ SCHEMES = {
     "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=1e-9"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, 5e-9 s)": ['coupling.mechanics="partial-rigid"'],
+    # only its lone grains leave the DEM (exact): no rigid clusters
+    "ballistic-only (partial-rigid, no clusters, 5e-9 s)": ['coupling.mechanics="partial-rigid"', "coupling.partial_rigid_clusters=false"],
 }
 SHORT = {"default": "default (implicit, 5e-9 s)", "reference": "reference (explicit, 1e-9 s)",
-         "partial-rigid": "partial-rigid (implicit, 5e-9 s)"}
+         "partial-rigid": "partial-rigid (implicit, 5e-9 s)",
+         "ballistic-only": "ballistic-only (partial-rigid, no clusters, 5e-9 s)"}
 COLS = ["bonds_broken", "bonds_formed", "supercritical_collisions", "fragments", "largest_fragment_grains", "porosity",
         "radius_of_gyration_m"]
 

@@ -542,11 +542,12 @@ mod partial_rigid {
     #[test]
     fn isolated_fragments_fall_asleep_and_conserve_momentum_and_angular_momentum() {
         let (cfg, s) = setup();
-        let mut g = scene(
+        let g0 = scene(
             &cfg,
             &[([0.0; 3], [0.02, 0.0, 0.0], [0.0, 0.0, 50.0]), ([0.0, 300e-6, 0.0], [-0.02, 0.01, 0.0], [10.0, 0.0, 3.0])],
             &[([0.0, -300e-6, 0.0], [0.0, -0.05, 0.01])],
         );
+        let mut g = g0.clone();
         let (p0, l0, e0) = (g.momentum(), g.angular_momentum(), g.kinetic_energy());
         let mut m = IslandMotion::new(&s, &g);
         let pop = steps(&cfg, &mut m, &mut g, 40);
@@ -559,6 +560,13 @@ mod partial_rigid {
         // sleeping drops only the settled pairs' residual creep
         assert!((e / e0 - 1.0).abs() < 1e-9, "kinetic energy {e} against {e0}");
         assert_eq!(m.contacts().len(), 2, "the pairs' bonds are kept while they sleep");
+        // with coupling.partial_rigid_clusters = false only the lone grain leaves the DEM
+        let mut s = s;
+        s.cfg.coupling.partial_rigid_clusters = false;
+        let mut g = g0.clone();
+        let mut m = IslandMotion::new(&s, &g);
+        let pop = steps(&cfg, &mut m, &mut g, 40);
+        assert_eq!(*pop.last().unwrap(), Population { dem_grains: 4, rigid_clusters: 0, ballistic_grains: 1 }, "{pop:?}");
     }
 
     /// A sleeping cluster hit by a free grain at 1 m/s: the pair sleeps as a

@@ -507,6 +507,10 @@ pub struct Coupling {
     /// Rms change of the grains' distances to the centre of mass since the last view factors that asks
     /// for new ones (m). Default 20e-6.
     pub view_factor_deformation_m: f64,
+    /// `"partial-rigid"`: settled, isolated fragments fly as rigid clusters
+    /// (true), or only lone grains leave the DEM, flown ballistic (false:
+    /// exact for the loads held over a step). Default true.
+    pub partial_rigid_clusters: bool,
 }
 
 impl Default for Coupling {
@@ -526,6 +530,7 @@ impl Default for Coupling {
             rigid_max_interval_s: 0.1,
             rigid_max_deformation_m: Some(10e-6),
             view_factor_deformation_m: 20e-6,
+            partial_rigid_clusters: true,
         }
     }
 }

@@ -54,6 +54,8 @@ pub struct IslandMotion {
     sticking_speed_m_s: f64,
     steps: u64,
     creep_limit_m_s: f64,
+    /// `coupling.partial_rigid_clusters`: may a multi-grain fragment sleep?
+    clusters: bool,
     /// The DEM of the awake grains (`None` when every grain sleeps) and their
     /// canonical indices, in the DEM's order.
     dem: Option<Dem>,
@@ -94,6 +96,7 @@ impl IslandMotion {
             sticking_speed_m_s: setup.sticking_speed_m_s,
             steps: cfg.coupling.dem_steps_per_transient_step,
             creep_limit_m_s: cfg.coupling.rigid_creep_speed_m_s,
+            clusters: cfg.coupling.partial_rigid_clusters,
             dem: Some(dem),
             awake,
             ids,
@@ -205,6 +208,9 @@ impl IslandMotion {
             }
             if m.len() == 1 {
                 sleep[f] = true;
+                continue;
+            }
+            if !self.clusters {
                 continue;
             }
             let c = creep_speed(&grains.permuted(m));
