@@ -384,9 +384,7 @@ impl Mechanics for IslandMotion {
         counts.yielding = c.yielding_contacts;
     }
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {
-        let sub = grains.permuted(idx);
-        let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
-        (rot, creep_speed(&sub))
+        super::mechanics::measured_motion(grains, idx)
     }
     fn dem_counters(&self) -> Option<(Counters, Counters)> {
         Some((self.totals(), self.previous))

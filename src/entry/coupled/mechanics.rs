@@ -173,9 +173,7 @@ impl Mechanics for DemMotion {
         counts.yielding = c.yielding_contacts;
     }
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {
-        let sub = grains.permuted(idx);
-        let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
-        (rot, creep_speed(&sub))
+        measured_motion(grains, idx)
     }
     fn dem_counters(&self) -> Option<(Counters, Counters)> {
         Some((self.dem.counters, self.previous))
@@ -186,6 +184,14 @@ impl Mechanics for DemMotion {
     fn population(&self) -> Population {
         Population { dem_grains: self.grains as u32, rigid_clusters: 0, ballistic_grains: 0 }
     }
+}
+
+/// Angular velocity (s⁻¹) and creep speed (m/s) of the grains `idx`, measured
+/// from their velocities (the DEM's and the partial-rigid mechanics').
+pub fn measured_motion(grains: &DemGrains, idx: &[usize]) -> (V3, f64) {
+    let sub = grains.permuted(idx);
+    let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
+    (rot, creep_speed(&sub))
 }
 
 /// The mechanics of the next transient, for the state at a boundary.
