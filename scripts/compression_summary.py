@@ -6,8 +6,8 @@ reached), bonds formed and broken, the radius of gyration's change, the rms
 non-rigid displacement (best rigid fit between aggregate.parquet and
 separated.parquet), the creep at the end, and the first time the coupled
 stage's hand-back test would hold (coupling.rigid_creep_speed_m_s = 5e-5 m/s,
-no bond formed or broken in the last history row, at most half the contacts
-yielding), counted after the creep has once exceeded the threshold: when the
+the creep not above its value one row before, no bond formed or broken in
+the last history row, at most half the contacts yielding), counted after the creep has once exceeded the threshold: when the
 `"auto"` mechanics would give the aggregate back to the rigid body's probe.
 
 Usage: python3 scripts/compression_summary.py RUN_DIR... [--label-from-dir]
@@ -32,7 +32,9 @@ def summary(d):
     at = lambda tq: h.iloc[int(np.argmin(np.abs(t - tq)))] if t[-1] >= tq * (1 - 1e-6) else None
     formed = h["bonds_formed"].diff().fillna(h["bonds_formed"].iloc[0])
     broken = h["bonds_broken"].diff().fillna(h["bonds_broken"].iloc[0])
-    settled = (h["creep_speed_m_s"] < 5e-5) & (formed == 0) & (broken == 0) & (h["yielding_contacts"] <= 0.5 * h["bonds"])
+    # and the creep not above its value one row before (the test since 2026-12-17, fifth session)
+    not_growing = h["creep_speed_m_s"].diff().fillna(0.0) <= 0.0
+    settled = (h["creep_speed_m_s"] < 5e-5) & not_growing & (formed == 0) & (broken == 0) & (h["yielding_contacts"] <= 0.5 * h["bonds"])
     # the DEM's own start passes the test trivially (it starts from rest): count
     # only after the creep has once exceeded the threshold
     moving = (h["creep_speed_m_s"] >= 5e-5).to_numpy()
