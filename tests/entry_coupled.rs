@@ -569,6 +569,49 @@ mod partial_rigid {
         assert_eq!(*pop.last().unwrap(), Population { dem_grains: 4, rigid_clusters: 0, ballistic_grains: 1 }, "{pop:?}");
     }
 
+    /// A bonded 3×3×3 lattice at rest with a grain coming at 1 m/s from
+    /// within reach (so neither sleeps): the lattice's 27 grains, whose bonds
+    /// hold, become a rigid clump inside the DEM after one transient step
+    /// (`coupling.partial_rigid_min_clump_grains` = 20); the grain's approach
+    /// dissolves it a step before the contact, and the impact is the DEM's.
+    #[test]
+    fn a_locked_lattice_becomes_a_clump_inside_the_dem_and_an_impact_dissolves_it() {
+        let (cfg, s) = setup();
+        let d = 2.0 * R - delta_eq(&cfg);
+        let mut x = vec![];
+        for a in 0..3 {
+            for b in 0..3 {
+                for c in 0..3 {
+                    x.push([a as f64 * d, b as f64 * d, c as f64 * d]);
+                }
+            }
+        }
+        // 8 µm off the face x = 2d, in front of the face's centre grain
+        x.push([2.0 * d + 2.0 * R + 8e-6, d, d]);
+        let mut g0 = Grains::new(x, vec![R; 28], cfg.material.grain_density_kg_m3);
+        g0.velocity[27] = [-1.0, 0.0, 0.0];
+        let (mut a, mut b) = (g0.clone(), g0.clone());
+        let mut islands = IslandMotion::new(&s, &a);
+        let pop = steps(&cfg, &mut islands, &mut a, 6);
+        let mut dem = DemMotion::new(&s, &mut b);
+        steps(&cfg, &mut dem, &mut b, 6);
+        assert_eq!(pop[0], Population { dem_grains: 1, rigid_clusters: 1, ballistic_grains: 0 }, "{pop:?}");
+        assert_eq!(*pop.last().unwrap(), Population { dem_grains: 28, rigid_clusters: 0, ballistic_grains: 0 }, "{pop:?}");
+        assert_eq!(islands.clumps_formed, 1);
+        let (ca, cb) = (islands.dem_counters().unwrap().0, dem.dem_counters().unwrap().0);
+        assert!(cb.subcritical_collisions + cb.supercritical_collisions == 1, "the grain hit the lattice: {cb:?}");
+        assert_eq!(
+            (ca.bonds, ca.bonds_formed, ca.bonds_broken, ca.supercritical_collisions),
+            (cb.bonds, cb.bonds_formed, cb.bonds_broken, cb.supercritical_collisions)
+        );
+        for i in 0..28 {
+            for k in 0..3 {
+                assert!((a.position[i][k] - b.position[i][k]).abs() < 1e-12, "grain {i}: {:?} against {:?}", a.position[i], b.position[i]);
+                assert!((a.velocity[i][k] - b.velocity[i][k]).abs() < 1e-7, "grain {i}: {:?} against {:?}", a.velocity[i], b.velocity[i]);
+            }
+        }
+    }
+
     /// A sleeping cluster hit by a free grain at 1 m/s: the pair sleeps as a
     /// rigid cluster and the grain flies ballistic until it comes within
     /// reach; then both wake and the DEM resolves the impact (at 1 m/s it

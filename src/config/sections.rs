@@ -511,6 +511,19 @@ pub struct Coupling {
     /// (true), or only lone grains leave the DEM, flown ballistic (false:
     /// exact for the loads held over a step). Default true.
     pub partial_rigid_clusters: bool,
+    /// `"partial-rigid"`: fewest grains of a rigid clump inside the DEM (a
+    /// bonded set whose contacts all hold, among moving grains). A clump
+    /// takes its boundary's damper impulses one sweep late, an error of the
+    /// order of a grain's mass over the clump's, so small clumps stay DEM
+    /// grains. Default 20.
+    pub partial_rigid_min_clump_grains: usize,
+    /// `"partial-rigid"`: a clump inside the DEM is made of bonds the DEM saw
+    /// hold (no damper at a cap, rigid motion) under its grains' residual
+    /// loads of that moment (what its bonds carry); it dissolves when those
+    /// change, in its body frame, by more than this fraction of their summed
+    /// magnitude (unless a rigorous bound keeps every bond below half its
+    /// caps) (–). Default 0.1.
+    pub partial_rigid_load_change: f64,
 }
 
 impl Default for Coupling {
@@ -531,6 +544,8 @@ impl Default for Coupling {
             rigid_max_deformation_m: Some(10e-6),
             view_factor_deformation_m: 20e-6,
             partial_rigid_clusters: true,
+            partial_rigid_min_clump_grains: 20,
+            partial_rigid_load_change: 0.1,
         }
     }
 }

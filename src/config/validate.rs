@@ -252,6 +252,17 @@ impl Config {
         }
         within("coupling.rigid_max_yielding_fraction", c.rigid_max_yielding_fraction, 0.0, 1.0, true, true)?;
         positive("coupling.view_factor_deformation_m", c.view_factor_deformation_m)?;
+        if c.partial_rigid_min_clump_grains < 2 {
+            return Err(Error::value(
+                "coupling.partial_rigid_min_clump_grains",
+                c.partial_rigid_min_clump_grains,
+                "must be an integer >= 2",
+            ));
+        }
+        let f = c.partial_rigid_load_change;
+        if !(0.0..=1.0).contains(&f) {
+            return Err(Error::value("coupling.partial_rigid_load_change", f, "must be in [0, 1]"));
+        }
         if c.dem_steps_per_transient_step == 0 {
             return Err(Error::value("coupling.dem_steps_per_transient_step", "0", "must be an integer >= 1"));
         }

@@ -2,6 +2,7 @@
 //! aggregate builder needs (DMT adhesion, Hertz repulsion, equilibrium overlap).
 
 pub mod checks;
+pub mod clump;
 pub mod collide;
 pub mod contact;
 pub mod rigid;

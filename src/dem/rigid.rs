@@ -135,13 +135,47 @@ impl RigidBody {
         (arr(f), arr(t))
     }
 
-    /// One step of length dt under a force and torque held constant over it.
+    /// One step of length dt under a force and torque held constant over it:
+    /// half a kick, the drift, half a kick.
     pub fn step(&mut self, force_N: V3, torque_N_m: V3, dt: f64) {
+        self.kick(force_N, torque_N_m, 0.5 * dt);
+        self.drift(dt);
+        self.kick(force_N, torque_N_m, 0.5 * dt);
+    }
+
+    /// Momentum and angular momentum changed by a force and torque over `h` (a kick).
+    pub fn kick(&mut self, force_N: V3, torque_N_m: V3, h: f64) {
         for k in 0..3 {
-            self.velocity_m_s[k] += 0.5 * dt * force_N[k] / self.mass_kg;
+            self.velocity_m_s[k] += h * force_N[k] / self.mass_kg;
+            self.angular_momentum[k] += h * torque_N_m[k];
+        }
+    }
+
+    /// An impulse `linear` (N s) and an angular impulse about the centre of mass (N m s).
+    pub fn apply_impulse(&mut self, linear: V3, angular: V3) {
+        for k in 0..3 {
+            self.velocity_m_s[k] += linear[k] / self.mass_kg;
+            self.angular_momentum[k] += angular[k];
+        }
+    }
+
+    /// A space-frame vector in the body frame.
+    pub fn to_body_frame(&self, a: V3) -> V3 {
+        arr(self.rotation.inverse_transform_vector(&v(a)))
+    }
+
+    /// I⁻¹ a in the space frame (a torque to an angular acceleration, or an
+    /// angular momentum to an angular velocity).
+    pub fn inverse_inertia_times(&self, a: V3) -> V3 {
+        let pi = self.rotation.inverse_transform_vector(&v(a));
+        arr(self.rotation * pi.component_div(&v(self.inertia)))
+    }
+
+    /// The free motion over `dt`: translation at the body's velocity, and the
+    /// free rotation at its angular momentum.
+    pub fn drift(&mut self, dt: f64) {
+        for k in 0..3 {
             self.centre_m[k] += dt * self.velocity_m_s[k];
-            self.velocity_m_s[k] += 0.5 * dt * force_N[k] / self.mass_kg;
-            self.angular_momentum[k] += 0.5 * dt * torque_N_m[k];
         }
         // free rotation: exact rotations about the principal axes, symmetric
         // order; the body-frame momentum turns back with each
@@ -155,9 +189,6 @@ impl RigidBody {
         // L is invariant in free rotation: it is kept (exactly conserved); the
         // quaternion is kept of unit length
         self.rotation.renormalize();
-        for k in 0..3 {
-            self.angular_momentum[k] += 0.5 * dt * torque_N_m[k];
-        }
     }
 
     /// Writes the rigid motion into the grains: positions, velocities

@@ -22,7 +22,12 @@
 //! force of the half-step velocities inside velocity Verlet (the paper's
 //! scheme; stable only below ~5e-9 s).
 
-use super::contact::implicit::{relax_dampers, Body, DamperFactors};
+mod clumps;
+
+pub use clumps::NO_CLUMP;
+
+use super::clump::Clump;
+use super::contact::implicit::{damper_impulses, relax_dampers, Body, DamperFactors};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
@@ -307,6 +312,31 @@ pub struct Dem {
     /// The names its error messages give the grains (the coupled stage's
     /// `grain_id`s); empty: their indices here.
     grain_ids: Vec<u32>,
+    /// Rigid clumps of its grains (`clumps`), each grain's clump (or
+    /// [`NO_CLUMP`]), the damper impulses the last sweep gave each clump
+    /// grain (linear, angular about its centre), the bonds of dissolved
+    /// clumps that the next list rebuild takes back, and which clumps an event
+    /// of this step dissolves at its end.
+    clumps: Vec<Clump>,
+    clump_of: Vec<u32>,
+    clump_dp: Vec<V3>,
+    clump_dl: Vec<V3>,
+    restored: Vec<(u32, u32)>,
+    clump_wake: Vec<std::sync::atomic::AtomicBool>,
+    /// A clump dissolves when its grains' residual loads (what its bonds
+    /// carry) change by more than `clump_load_growth` of their summed
+    /// magnitude at its forming, unless the rigorous bound of what its bonds
+    /// carry stays below `clump_cap_fraction` of its weakest bond's caps and
+    /// below a creep of `clump_creep_limit_m_s` (docs/model.md, "Partial-rigid").
+    pub clump_load_growth: f64,
+    pub clump_cap_fraction: f64,
+    pub clump_creep_limit_m_s: f64,
+    /// Clumps dissolved so far.
+    pub clumps_dissolved: u64,
+    /// With `track_yield`, which pairs had a damper at its cap in a sweep
+    /// since [`Dem::clear_yielded`] (what a clump may be made of).
+    pub track_yield: bool,
+    pair_yielded: Vec<std::sync::atomic::AtomicBool>,
 }
 
 /// Fewest steps to the deepest overlap of a new contact (an elastic Hertz
@@ -453,6 +483,18 @@ impl Dem {
             v_pred: grains.velocity.clone(),
             unresolved: None,
             grain_ids: vec![],
+            clumps: vec![],
+            clump_of: vec![NO_CLUMP; n],
+            clump_dp: vec![],
+            clump_dl: vec![],
+            restored: vec![],
+            clump_wake: vec![],
+            clump_load_growth: 0.1,
+            clump_cap_fraction: clumps::CAP_FRACTION,
+            clump_creep_limit_m_s: f64::INFINITY,
+            clumps_dissolved: 0,
+            track_yield: false,
+            pair_yielded: vec![],
             grains,
         };
         d.rebuild();
@@ -468,10 +510,12 @@ impl Dem {
         d
     }
 
-    /// The contacts: (i, j, overlap δ, reduced radius), in pair order.
+    /// The contacts: (i, j, overlap δ, reduced radius), in pair order
+    /// (the bonds inside rigid clumps among them).
     pub fn contacts(&self) -> Vec<(u32, u32, f64, f64)> {
         let g = &self.grains;
-        self.pairs
+        let mut c: Vec<(u32, u32, f64, f64)> = self
+            .pairs
             .iter()
             .zip(&self.consts)
             .filter(|(p, _)| p.in_contact)
@@ -479,7 +523,12 @@ impl Dem {
                 let d = d2(&g.position[p.i as usize], &g.position[p.j as usize]).sqrt();
                 (p.i, p.j, (p.r_sum - d).max(0.0), k.r_red)
             })
-            .collect()
+            .collect();
+        if !self.clumps.is_empty() {
+            c.extend(self.clump_bonds());
+            c.sort_by_key(|p| (p.0, p.1));
+        }
+        c
     }
 
     /// Names the grains in error messages by `ids` (one per grain, in this
@@ -528,7 +577,10 @@ impl Dem {
         for (i, p) in g.position.iter().enumerate() {
             cells.entry(key(p)).or_default().push(i as u32);
         }
-        let old: HashMap<(u32, u32), bool> = self.pairs.iter().map(|p| ((p.i, p.j), p.in_contact)).collect();
+        let clump_of = &self.clump_of;
+        let mut old: HashMap<(u32, u32), bool> = self.pairs.iter().map(|p| ((p.i, p.j), p.in_contact)).collect();
+        // the bonds of dissolved clumps are bonds again
+        old.extend(self.restored.drain(..).map(|b| (b, true)));
         let mut pairs = Vec::with_capacity(self.pairs.len().max(n));
         for i in 0..n {
             let (cx, cy, cz) = key(&g.position[i]);
@@ -538,7 +590,7 @@ impl Dem {
                         if let Some(list) = cells.get(&(cx + dx, cy + dy, cz + dz)) {
                             for &j in list {
                                 let ju = j as usize;
-                                if ju <= i {
+                                if ju <= i || (clump_of[i] != NO_CLUMP && clump_of[i] == clump_of[ju]) {
                                     continue;
                                 }
                                 let cut = g.radius[i] + g.radius[ju] + self.skin_m;
@@ -556,7 +608,8 @@ impl Dem {
         pairs.sort_by_key(|p| (p.i, p.j));
         // a contact that was in the old list but is no longer a neighbour has separated
         let kept: std::collections::HashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
-        let lost = self.pairs.iter().filter(|p| p.in_contact && !kept.contains(&(p.i, p.j))).count() as u64;
+        let inside = |p: &PairEntry| clump_of[p.i as usize] != NO_CLUMP && clump_of[p.i as usize] == clump_of[p.j as usize];
+        let lost = self.pairs.iter().filter(|p| p.in_contact && !kept.contains(&(p.i, p.j)) && !inside(p)).count() as u64;
         self.counters.bonds_broken += lost;
         self.counters.bonds -= lost.min(self.counters.bonds);
         // per-grain lists, in pair order
@@ -595,6 +648,10 @@ impl Dem {
             (self.colour_order, self.colour_start) = grouped_by_colour(&colour, classes, &cross);
             self.damper_dt = 0.0; // factors for the new list at the next sweep
         }
+        if self.track_yield {
+            let was: std::collections::HashSet<(u32, u32)> = self.yielded_pairs().into_iter().collect();
+            self.pair_yielded = pairs.iter().map(|p| std::sync::atomic::AtomicBool::new(was.contains(&(p.i, p.j)))).collect();
+        }
         self.pairs = pairs;
         self.out = vec![PairOut::default(); self.pairs.len()];
         self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
@@ -623,7 +680,7 @@ impl Dem {
         };
         // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
         // returns the event and the overlap relative to r_red (0 without contact)
-        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64, bool, f64) {
+        let eval_pair = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64, bool, f64) {
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&g.position[i], &g.position[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -669,6 +726,31 @@ impl Dem {
             o.torque_i = c.torque_i;
             *tj = c.torque_j;
             (ev, overlap / k.r_red, c.sliding_capped || c.twisting_capped || c.rolling_capped, res)
+        };
+        // a contact made or broken on a clump's grain dissolves the clump at the step's end
+        let (clump_of, wake) = (&self.clump_of, &self.clump_wake);
+        // (or one that two more steps at the pair's relative speed would make)
+        let dt_now = kick_dt.unwrap_or(self.time_step_s);
+        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| {
+            let r = eval_pair(p, k, o, tj);
+            if !wake.is_empty() {
+                let (ci, cj) = (clump_of[p.i as usize], clump_of[p.j as usize]);
+                let on_clump = ci != NO_CLUMP || cj != NO_CLUMP;
+                let coming = on_clump && r.0 == 0 && !p.in_contact && {
+                    let (i, j) = (p.i as usize, p.j as usize);
+                    let gap = d2(&g.position[i], &g.position[j]).sqrt() - p.r_sum;
+                    let dv = [0, 1, 2].map(|c| g.velocity[i][c] - g.velocity[j][c]);
+                    gap < 2.0 * norm(dv) * dt_now
+                };
+                if r.0 > 0 || coming {
+                    for c in [ci, cj] {
+                        if c != NO_CLUMP {
+                            wake[c as usize].store(true, std::sync::atomic::Ordering::Relaxed);
+                        }
+                    }
+                }
+            }
+            r
         };
         // event counts are integers: their parallel sum is exact in any order;
         // the worst overlap (relative to r_red) is a max with ties to the lower
@@ -919,6 +1001,8 @@ impl Dem {
         let dt = self.time_step_s;
         let parallel = self.parallel;
         // 1. half kick, less the half of the last friction impulse that the velocity carries
+        // (a clump: its half kick, its grains' velocities from it)
+        self.clump_kick(0.5 * dt);
         {
             let (force, torque) = (&self.force, &self.torque);
             let g = &mut self.grains;
@@ -956,8 +1040,9 @@ impl Dem {
         }
         let t_sweep = std::time::Instant::now();
         self.timers.drift_s += (t_sweep - t_start).as_secs_f64();
-        // 2. the dampers
+        // 2. the dampers (a clump takes its grains' impulses)
         self.friction_sweep(dt);
+        self.clump_impulses();
         let t_drift = std::time::Instant::now();
         self.timers.friction_s += (t_drift - t_sweep).as_secs_f64();
         // 3. drift (and the velocity the normal dissipation will see at the step's end)
@@ -1013,9 +1098,12 @@ impl Dem {
             acc
         };
         self.external_work_J += work;
+        // a clump's grains go where its body takes them
+        let (clump_disp2, clump_work) = self.clump_drift(dt);
+        self.external_work_J += clump_work;
         self.timers.drift_s += t_drift.elapsed().as_secs_f64();
         // 4. normal forces at the new positions, second half kick
-        self.finish_step(max_disp2, dt)
+        self.finish_step(max_disp2.max(clump_disp2), dt)
     }
 
     /// The sliding, twisting and rolling dampers of every touching pair over
@@ -1047,6 +1135,11 @@ impl Dem {
         let g = &mut self.grains;
         let (x, im, ii) = (&g.position, &g.inv_mass, &g.inv_inertia);
         let (pv, pw) = (GrainPtr(g.velocity.as_mut_ptr()), GrainPtr(g.angular_velocity.as_mut_ptr()));
+        // a clump's grain is kinematic in the sweep (no inverse mass): it takes
+        // the impulse into `clump_dp`/`clump_dl` for its clump
+        let (clump_of, clumped) = (&self.clump_of, !self.clumps.is_empty());
+        let (pdp, pdl) = (GrainPtr(self.clump_dp.as_mut_ptr()), GrainPtr(self.clump_dl.as_mut_ptr()));
+        let yielded = &self.pair_yielded;
         let relax = |k: u32| -> u64 {
             let p = &pairs[k as usize];
             if !p.in_contact {
@@ -1066,8 +1159,31 @@ impl Dem {
             let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
             let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
             let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
-            let y = relax_dampers(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &mut bi, &mut bj);
+            let y = if clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP) {
+                let (y, imp) = damper_impulses(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &bi, &bj);
+                imp.apply(&mut bi, &mut bj);
+                // SAFETY: as for the velocities (the same grains, the same exclusivity)
+                let (dpi, dli, dpj, dlj) = unsafe { (&mut *pdp.at(i), &mut *pdl.at(i), &mut *pdp.at(j), &mut *pdl.at(j)) };
+                if clump_of[i] != NO_CLUMP {
+                    for c in 0..3 {
+                        dpi[c] += imp.linear[c];
+                        dli[c] += imp.angular_i[c];
+                    }
+                }
+                if clump_of[j] != NO_CLUMP {
+                    for c in 0..3 {
+                        dpj[c] -= imp.linear[c];
+                        dlj[c] += imp.angular_j[c];
+                    }
+                }
+                y
+            } else {
+                relax_dampers(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &mut bi, &mut bj)
+            };
             (*vi, *wi, *vj, *wj) = (bi.v, bi.w, bj.v, bj.w);
+            if y.any() && !yielded.is_empty() {
+                yielded[k as usize].store(true, std::sync::atomic::Ordering::Relaxed);
+            }
             y.any() as u64
         };
         let blocks = self.block_start.len() - 1;
@@ -1153,8 +1269,13 @@ impl Dem {
             self.timers.rebuild_s += t.elapsed().as_secs_f64();
         }
         self.compute_forces(Some(dt));
+        if !self.clumps.is_empty() {
+            self.gather_clumps();
+            self.clump_kick(0.5 * dt);
+        }
         self.time_s += dt;
         self.counters.steps += 1;
+        self.dissolve_woken();
         if let Some((steps, i, j)) = self.unresolved.take() {
             let g = &self.grains;
             let (a, b) = (i as usize, j as usize);

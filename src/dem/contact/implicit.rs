@@ -110,6 +110,48 @@ pub fn relax_dampers(
     bi: &mut Body,
     bj: &mut Body,
 ) -> Yield {
+    let (y, imp) = damper_impulses(law, k, f, d_vec, d, overlap, dt, bi, bj);
+    imp.apply(bi, bj);
+    y
+}
+
+/// The impulses of one pair's dampers over a step: `linear` on i (−`linear`
+/// on j) and the angular impulses on i and on j about their centres.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Impulses {
+    pub linear: V3,
+    pub angular_i: V3,
+    pub angular_j: V3,
+}
+
+impl Impulses {
+    /// The grains' velocities changed by the impulses.
+    #[inline(always)]
+    pub fn apply(&self, bi: &mut Body, bj: &mut Body) {
+        for c in 0..3 {
+            bi.v[c] += bi.inv_mass * self.linear[c];
+            bj.v[c] -= bj.inv_mass * self.linear[c];
+            bi.w[c] += bi.inv_inertia * self.angular_i[c];
+            bj.w[c] += bj.inv_inertia * self.angular_j[c];
+        }
+    }
+}
+
+/// What [`relax_dampers`] does to a pair, as impulses, without applying them
+/// (the DEM gives those on a rigid clump's grain to the clump).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn damper_impulses(
+    law: &ContactLaw,
+    k: &PairConstants,
+    f: &DamperFactors,
+    d_vec: V3,
+    d: f64,
+    overlap: f64,
+    dt: f64,
+    bi: &Body,
+    bj: &Body,
+) -> (Yield, Impulses) {
     let inv_d = 1.0 / d;
     let n = [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d];
     let a_i = d * k.lever_i;
@@ -166,13 +208,8 @@ pub fn relax_dampers(
             l[c_] -= c * w_ro[c_];
         }
     }
-    for c in 0..3 {
-        bi.v[c] += bi.inv_mass * p[c];
-        bj.v[c] -= bj.inv_mass * p[c];
-        bi.w[c] += bi.inv_inertia * (a_i * np[c] + l[c]);
-        bj.w[c] += bj.inv_inertia * (a_j * np[c] - l[c]);
-    }
-    y
+    let imp = Impulses { linear: p, angular_i: [0, 1, 2].map(|c| a_i * np[c] + l[c]), angular_j: [0, 1, 2].map(|c| a_j * np[c] - l[c]) };
+    (y, imp)
 }
 
 #[cfg(test)]

@@ -14,6 +14,16 @@
 //!   moved under its load by velocity Verlet at the transient step (exact
 //!   for the load held over the step, as the DEM holds it).
 //!
+//! - **rigid clumps inside the DEM**: a bonded set of DEM grains (at least
+//!   `coupling.partial_rigid_min_clump_grains`) whose bonds the DEM saw hold
+//!   over the last transient step: unchanged, no damper at its cap, and
+//!   moving rigidly at its end (relative speed and spin below
+//!   `rigid_creep_speed_m_s`); no grain of it bonded to another clump
+//!   ([`Dem::form_clump`]). The DEM dissolves it at the step where a
+//!   contact on it is made or broken, or its grains' residual loads (what
+//!   its bonds carry) have changed by more than
+//!   `coupling.partial_rigid_load_change` (`dem::clump`).
+//!
 //! "Within reach": a surface gap below the DEM's skin plus twice the distance
 //! the pair can close in one transient step at its relative speed and
 //! acceleration. A sleeping cluster or grain wakes (rejoins the DEM, with its
@@ -31,6 +41,7 @@ use super::mechanics::{Contact, Mechanics, Population};
 use super::state::Counts;
 use super::timer::Stage;
 use super::Setup;
+use crate::dem::clump::moves_rigidly;
 use crate::dem::contact::ringl_urbassek::ContactLaw;
 use crate::dem::rigid::RigidBody;
 use crate::dem::system::{touching_pairs, Counters, Dem, Grains as DemGrains};
@@ -73,6 +84,15 @@ pub struct IslandMotion {
     /// Each DEM fragment's creep (m/s) and contact count after the last step,
     /// keyed by its smallest canonical grain index.
     fragment_creep: HashMap<usize, (f64, usize)>,
+    /// `coupling.partial_rigid_min_clump_grains` and `…_load_change`.
+    min_clump: usize,
+    load_change: f64,
+    /// The DEM's contacts after the last step (canonical indices), and its
+    /// grains' state then (canonical order; DEM grains only).
+    previous_bonds: std::collections::HashSet<(u32, u32)>,
+    previous_state: DemGrains,
+    /// Clumps formed inside the DEM during this transient.
+    pub clumps_formed: u64,
 }
 
 impl IslandMotion {
@@ -86,8 +106,13 @@ impl IslandMotion {
         let cfg = &setup.cfg;
         let awake: Vec<usize> = (0..grains.len()).collect();
         let ids: Vec<u32> = ids.map_or_else(|| (0..grains.len() as u32).collect(), |v| v.to_vec());
-        let dem = Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s).with_grain_ids(ids.clone());
+        let mut dem =
+            Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s).with_grain_ids(ids.clone());
+        dem.clump_load_growth = cfg.coupling.partial_rigid_load_change;
+        dem.clump_creep_limit_m_s = cfg.coupling.rigid_creep_speed_m_s;
+        dem.clear_yielded();
         let contacts = dem.contacts();
+        let previous_bonds = contacts.iter().map(|c| (c.0, c.1)).collect();
         let c = dem.counters;
         let creep = creep_speed(grains);
         IslandMotion {
@@ -107,7 +132,92 @@ impl IslandMotion {
             previous: c,
             creep_m_s: (creep, creep),
             fragment_creep: HashMap::new(),
+            min_clump: cfg.coupling.partial_rigid_min_clump_grains,
+            load_change: cfg.coupling.partial_rigid_load_change,
+            previous_bonds,
+            previous_state: grains.clone(),
+            clumps_formed: 0,
         }
+    }
+
+    /// A DEM of the awake grains.
+    fn awake_dem(&self, grains: &DemGrains) -> Dem {
+        let ids: Vec<u32> = self.awake.iter().map(|&i| self.ids[i]).collect();
+        let mut d = Dem::new(self.law, grains.permuted(&self.awake), self.dem_dt, self.sticking_speed_m_s).with_grain_ids(ids);
+        d.clump_load_growth = self.load_change;
+        d.clump_creep_limit_m_s = self.creep_limit_m_s;
+        d.clear_yielded();
+        d
+    }
+
+    /// Makes rigid clumps of the DEM's locked cores (module docs): bonded sets
+    /// of at least `min_clump` grains whose every bond has existed since the
+    /// last step, never yielded in it, and moved rigidly at its end.
+    fn form_clumps(&mut self) {
+        let Some(dem) = &mut self.dem else {
+            self.previous_bonds.clear();
+            return;
+        };
+        let contacts = dem.contacts();
+        let awake = &self.awake;
+        let canon = |c: &Contact| (awake[c.0 as usize] as u32, awake[c.1 as usize] as u32);
+        if self.clusters && self.law.implicit_friction() && self.awake.len() >= self.min_clump {
+            let g = &dem.grains;
+            let n = g.len();
+            let mut locked = vec![true; n];
+            let mut bonded = vec![false; n];
+            let yielded: std::collections::HashSet<(u32, u32)> = dem.yielded_pairs().into_iter().collect();
+            for c in &contacts {
+                let (a, b) = (c.0 as usize, c.1 as usize);
+                bonded[a] = true;
+                bonded[b] = true;
+                let held = self.previous_bonds.contains(&canon(c)) && !yielded.contains(&(c.0, c.1));
+                if !held || !moves_rigidly(g, a, b, self.creep_limit_m_s) {
+                    locked[a] = false;
+                    locked[b] = false;
+                }
+            }
+            for c in &contacts {
+                // a grain bonded to a clump is on its boundary: a DEM grain
+                let (a, b) = (c.0 as usize, c.1 as usize);
+                if dem.is_clumped(a) != dem.is_clumped(b) {
+                    locked[a] = false;
+                    locked[b] = false;
+                }
+            }
+            for a in 0..n {
+                locked[a] &= bonded[a] && !dem.is_clumped(a);
+            }
+            let bonds: Vec<Contact> = contacts.iter().filter(|c| locked[c.0 as usize] && locked[c.1 as usize]).copied().collect();
+            let (labels, sizes) = fragments(n, &bonds);
+            let mut members: Vec<Vec<usize>> = vec![vec![]; sizes.len()];
+            for a in (0..n).filter(|&a| locked[a]) {
+                members[labels[a] as usize].push(a);
+            }
+            // and, as an island, its creep relative to its own rigid motion below the
+            // limit and not above its value one step before (unless it is round-off:
+            // below 1e-6 of the limit, 5e-11 m/s by default)
+            let before = &self.previous_state;
+            let limit = self.creep_limit_m_s;
+            let settled = |m: &Vec<usize>| {
+                let canonical: Vec<usize> = m.iter().map(|&a| awake[a]).collect();
+                let now = creep_speed(&g.permuted(m));
+                now < limit && (now <= creep_speed(&before.permuted(&canonical)) || now < 1e-6 * limit)
+            };
+            let chosen: Vec<Vec<usize>> = members.into_iter().filter(|m| m.len() >= self.min_clump && settled(m)).collect();
+            for m in chosen {
+                dem.form_clump(&m);
+                self.clumps_formed += 1;
+            }
+        }
+        self.previous_bonds = dem.contacts().iter().map(canon).collect();
+        let d = &dem.grains;
+        for (a, &i) in self.awake.iter().enumerate() {
+            self.previous_state.position[i] = d.position[a];
+            self.previous_state.velocity[i] = d.velocity[a];
+            self.previous_state.angular_velocity[i] = d.angular_velocity[a];
+        }
+        dem.clear_yielded();
     }
 
     /// The counters of the whole set: bonds now (DEM and islands), events so far.
@@ -176,12 +286,20 @@ impl IslandMotion {
     /// in time (the pair closed more than the reach in one step): an error,
     /// since the DEM would take the contact for an old bond.
     fn regroup(&mut self, grains: &DemGrains, dt: f64) -> Result<()> {
+        self.sleep_and_wake(grains, dt)?;
+        self.form_clumps();
+        Ok(())
+    }
+
+    /// The islands: wakes and puts to sleep (`regroup`).
+    fn sleep_and_wake(&mut self, grains: &DemGrains, dt: f64) -> Result<()> {
         let n = grains.len();
         let dem_contacts: Vec<Contact> = self.dem.as_ref().map(|d| d.contacts()).unwrap_or_default();
         let (dem_labels, dem_sizes) = fragments(self.awake.len(), &dem_contacts);
         let group = self.groups(n, &dem_labels);
         let n_isl = self.islands.len();
-        let (near, touching) = groups_within_reach(grains, &group, n_isl, skin(grains), dt);
+        let skin = self.dem.as_ref().map_or_else(|| 0.1 * grains.radius.iter().cloned().fold(0.0, f64::max), |d| d.skin_m);
+        let (near, touching) = groups_within_reach(grains, &group, n_isl, skin, dt);
         if let Some((i, j)) = touching {
             return Err(Error::Numerical(format!(
                 "partial-rigid: grains {} and {} (grain_id) touch, one of them asleep: it was not woken in time \
@@ -248,12 +366,9 @@ impl IslandMotion {
         awake.sort_unstable();
         // retire the DEM, start the awake grains' one
         self.retired = self.totals();
-        self.retired.bonds = 0;
         self.islands = islands;
         self.awake = awake;
-        let ids: Vec<u32> = self.awake.iter().map(|&i| self.ids[i]).collect();
-        self.dem = (!self.awake.is_empty())
-            .then(|| Dem::new(self.law, grains.permuted(&self.awake), self.dem_dt, self.sticking_speed_m_s).with_grain_ids(ids));
+        self.dem = (!self.awake.is_empty()).then(|| self.awake_dem(grains));
         self.dem_start = self.dem.as_ref().map(|d| d.counters).unwrap_or_default();
         // fragment keys follow the new DEM order
         let keep: std::collections::HashSet<usize> = self.awake.iter().copied().collect();
@@ -273,11 +388,6 @@ impl IslandMotion {
         }
         self.contacts = c;
     }
-}
-
-/// The DEM's Verlet skin for these grains (m).
-fn skin(g: &DemGrains) -> f64 {
-    0.1 * g.radius.iter().cloned().fold(0.0, f64::max)
 }
 
 /// For each group (indexed as in `group`), whether a grain of another group
@@ -351,12 +461,16 @@ impl Mechanics for IslandMotion {
         self.previous = self.totals();
         if let Some(dem) = &mut self.dem {
             // the ablation changes masses between steps; positions and velocities are the DEM's own
+            // (a clump's grains keep the masses it was made with: its body's)
+            let clumped: Vec<bool> = (0..self.awake.len()).map(|a| dem.is_clumped(a)).collect();
             let d = &mut dem.grains;
             for (a, &i) in self.awake.iter().enumerate() {
                 d.external_force[a] = grains.external_force[i];
-                d.mass[a] = grains.mass[i];
-                d.inv_mass[a] = grains.inv_mass[i];
-                d.inv_inertia[a] = grains.inv_inertia[i];
+                if !clumped[a] {
+                    d.mass[a] = grains.mass[i];
+                    d.inv_mass[a] = grains.inv_mass[i];
+                    d.inv_inertia[a] = grains.inv_inertia[i];
+                }
             }
             dem.run(self.steps)?;
             let d = &dem.grains;
@@ -394,9 +508,10 @@ impl Mechanics for IslandMotion {
     }
     fn population(&self) -> Population {
         let ballistic = self.islands.iter().filter(|s| s.body.is_none()).count() as u32;
+        let (clumps, clumped) = self.dem.as_ref().map_or((0, 0), |d| (d.clumps().len() as u32, d.clumped_grains() as u32));
         Population {
-            dem_grains: self.awake.len() as u32,
-            rigid_clusters: self.islands.len() as u32 - ballistic,
+            dem_grains: self.awake.len() as u32 - clumped,
+            rigid_clusters: self.islands.len() as u32 - ballistic + clumps,
             ballistic_grains: ballistic,
         }
     }
