@@ -508,8 +508,9 @@ pub struct Coupling {
     /// for new ones (m). Default 20e-6.
     pub view_factor_deformation_m: f64,
     /// `"partial-rigid"`: settled, isolated fragments fly as rigid clusters
-    /// (true), or only lone grains leave the DEM, flown ballistic (false:
-    /// exact for the loads held over a step). Default true.
+    /// and locked bonded sets inside the DEM as rigid clumps (true), or only
+    /// lone grains leave the DEM, flown ballistic (false: exact for the
+    /// loads held over a step). Default true.
     pub partial_rigid_clusters: bool,
     /// `"partial-rigid"`: fewest grains of a rigid clump inside the DEM (a
     /// bonded set whose contacts all hold, among moving grains). A clump
