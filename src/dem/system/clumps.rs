@@ -63,31 +63,6 @@ impl Dem {
         c
     }
 
-    /// Per grain of `members` (DEM indices), its external force plus the
-    /// forces of its contacts with grains outside `members`, from the last
-    /// force evaluation (N): what would load it as a clump's grain.
-    pub fn loads_from_outside(&self, members: &[usize]) -> Vec<V3> {
-        let set: HashSet<usize> = members.iter().copied().collect();
-        let g = &self.grains;
-        members
-            .iter()
-            .map(|&i| {
-                let mut f = g.external_force[i];
-                for k in self.as_i_start[i] as usize..self.as_i_start[i + 1] as usize {
-                    if !set.contains(&(self.pairs[k].j as usize)) {
-                        (0..3).for_each(|d| f[d] += self.out[k].force_i[d]);
-                    }
-                }
-                for &k in &self.as_j[self.as_j_start[i] as usize..self.as_j_start[i + 1] as usize] {
-                    if !set.contains(&(self.pairs[k as usize].i as usize)) {
-                        (0..3).for_each(|d| f[d] -= self.out[k as usize].force_i[d]);
-                    }
-                }
-                f
-            })
-            .collect()
-    }
-
     /// Makes the grains `members` (DEM indices; bonded to each other) one
     /// rigid clump: a [`RigidBody`] with their momentum and angular momentum
     /// (their motion relative to it is dropped), their bonds kept, their
