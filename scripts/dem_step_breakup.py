@@ -2,7 +2,8 @@
 """Issue 14's breaking-aggregate check of the DEM time step: the `small`
 scene's aggregate (396 grains) in the DEM from the first step at a height
 where it breaks within about 2 ms, with the default step (implicit dampers,
-dem.time_step_s = 5e-9) and with the paper's (explicit, 1e-9 s), over several
+the normal dissipation of the path, dem.time_step_s = 1e-8) and with the
+paper's (explicit, 1e-9 s), over several
 flow seeds (flow.seed: the noise of the loads; the same aggregate). Agreement
 means: the default's values lie within the reference's seed-to-seed spread.
 
@@ -34,16 +35,18 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
 OUT = ROOT / "runs" / os.environ.get("DUSTBALL_BREAKUP_DIR", "dem_step_breakup")
 SCHEMES = {
-    "default (implicit, 5e-9 s)": ['coupling.mechanics="dem"'],
-    "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=1e-9"],
+    "default (implicit, path, 1e-8 s)": ['coupling.mechanics="dem"'],
+    "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=1e-9",
+                                     "coupling.dem_steps_per_transient_step=5000"],
+    # the default before the path dissipation (issue 14, fifth session)
+    "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.time_step_s=5e-9",
+                                                "coupling.dem_steps_per_transient_step=1000"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
-    "partial-rigid (implicit, 5e-9 s)": ['coupling.mechanics="partial-rigid"'],
+    "partial-rigid (implicit, path, 1e-8 s)": ['coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters
-    "ballistic-only (partial-rigid, no clusters, 5e-9 s)": ['coupling.mechanics="partial-rigid"', "coupling.partial_rigid_clusters=false"],
+    "ballistic-only (partial-rigid, no clusters, 1e-8 s)": ['coupling.mechanics="partial-rigid"', "coupling.partial_rigid_clusters=false"],
 }
-SHORT = {"default": "default (implicit, 5e-9 s)", "reference": "reference (explicit, 1e-9 s)",
-         "partial-rigid": "partial-rigid (implicit, 5e-9 s)",
-         "ballistic-only": "ballistic-only (partial-rigid, no clusters, 5e-9 s)"}
+SHORT = {name.split(" ")[0]: name for name in SCHEMES}
 COLS = ["bonds_broken", "bonds_formed", "supercritical_collisions", "fragments", "largest_fragment_grains", "porosity",
         "radius_of_gyration_m"]
 

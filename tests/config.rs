@@ -71,7 +71,7 @@ fn defaults_are_table_1() {
     assert_eq!((a.mass_kg, a.porosity, a.grain_mass_min_kg, a.grain_mass_max_kg, a.power_law_index), (1.35e-5, 0.9, 2.8e-10, 5.5e-10, 2.5));
     assert_eq!((c.trajectory.initial_height_m, c.trajectory.initial_speed_m_s, c.trajectory.cos_zenith), (200e3, 23730.0, 0.55));
     // A is the calibrated 3.26e-7 s, not the paper's 3e-7 s (docs/validation.md)
-    assert_eq!((c.dem.time_step_s, c.dem.dissipation_s, c.dem.tangential_damping_kg_s), (5e-9, 3.26e-7, 2.5e-2));
+    assert_eq!((c.dem.time_step_s, c.dem.dissipation_s, c.dem.tangential_damping_kg_s), (1e-8, 3.26e-7, 2.5e-2));
     assert_eq!((c.coupling.displacement_std_threshold_m, c.coupling.density_change, c.coupling.speed_change), (50e-6, 0.05, 0.05));
     assert_eq!((c.flow.domain_size_m, c.flow.front_distance_m, c.flow.molecules), (0.1, 1e-3, 2_000_000));
 }

@@ -85,7 +85,7 @@ fn default_a_sticks_two_50_um_grains_at_the_ode_speed() {
     let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/sticking_speed.json")).unwrap();
     let reference: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cfg = Config::default();
-    assert_eq!(cfg.dem.time_step_s, 5e-9);
+    assert_eq!(cfg.dem.time_step_s, 1e-8);
     let cases = reference["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 2);
     for case in cases {
@@ -159,9 +159,12 @@ fn the_stability_limit_of_the_time_step_is_found_and_beyond_it_detected() {
     let k = largest_stable.expect("the smallest step is stable");
     assert!(k + 1 < ladder.len(), "no unstable step found on the ladder");
     eprintln!("largest stable step {:e} s, unstable at {:e} s", ladder[k], ladder[k + 1]);
-    // docs/validation.md: stable at the default 5e-9 s, reported from 7e-9 s
-    // (fewer than 6 steps to the deepest overlap)
-    assert_eq!((ladder[k], ladder[k + 1]), (5e-9, 7e-9));
+    // docs/validation.md: the elastic impact (no dissipation: velocity Verlet on
+    // the Hertz force alone) holds its energy to 1e-3 up to 7e-9 s and is
+    // reported from 1e-8 s on (an energy gain; beyond, fewer than 3.5 steps to
+    // the deepest overlap). With the law's dissipation the same impact is
+    // resolved at the default 1e-8 s (tests/dem_timestep.rs).
+    assert_eq!((ladder[k], ladder[k + 1]), (7e-9, 1e-8));
     // and every larger step is reported too, none silently accepted
     for &dt in &ladder[k + 1..] {
         assert!(collide(&law, &pair(10.0, dt)).is_err(), "dt = {dt:e} accepted");

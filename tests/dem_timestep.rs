@@ -4,7 +4,7 @@
 //! the default step is stable on the hard cases, and a step past the limit is
 //! detected and named.
 
-use dustball::config::{Config, FrictionIntegration};
+use dustball::config::{Config, FrictionIntegration, NormalDissipation};
 use dustball::dem::checks::{creep, restitution, sticking, Friction};
 use dustball::dem::collide::{collide, Collision};
 use dustball::dem::contact::ringl_urbassek::ContactLaw;
@@ -25,9 +25,10 @@ fn default_dt() -> f64 {
 }
 
 #[test]
-fn the_defaults_are_implicit_friction_at_5e_9_s() {
+fn the_defaults_are_implicit_friction_and_path_dissipation_at_1e_8_s() {
     let c = Config::default();
-    assert_eq!((c.dem.time_step_s, c.dem.friction_integration), (5e-9, FrictionIntegration::Implicit));
+    assert_eq!((c.dem.time_step_s, c.dem.friction_integration), (1e-8, FrictionIntegration::Implicit));
+    assert_eq!(c.dem.normal_dissipation, NormalDissipation::Path);
 }
 
 #[test]
@@ -121,27 +122,27 @@ fn hard_cases_at_the_default_step() {
 #[test]
 fn a_step_past_the_limit_is_detected_and_named() {
     let l = law();
-    // 10 m/s at 1e-8 s: resolved in fewer than MIN_COLLISION_STEPS steps
+    // 10 m/s at 1.2e-8 s: resolved in 3.25 steps, fewer than MIN_COLLISION_STEPS_PATH
     let c = Collision {
         radius_i_m: R,
         radius_j_m: R,
         density_kg_m3: RHO,
         speed_m_s: 10.0,
         impact_parameter_m: 0.0,
-        time_step_s: 1e-8,
+        time_step_s: 1.2e-8,
         max_time_s: 2e-5,
     };
     let e = collide(&l, &c).unwrap_err();
     assert_eq!(e.exit_code(), 3);
-    assert!(e.to_string().contains("time step 0.00000001 s") && e.to_string().contains("grains 0 and 1"), "{e}");
+    assert!(e.to_string().contains("time step 0.000000012 s") && e.to_string().contains("grains 0 and 1"), "{e}");
     // the same in the many-grain DEM: the step and the grains are named
     let mut g = Grains::new(vec![[0.0; 3], [2.0 * R + 1e-9, 0.0, 0.0]], vec![R, R], RHO);
     g.velocity[0] = [10.0, 0.0, 0.0];
-    let mut dem = Dem::new(l, g, 1e-8, 0.17);
+    let mut dem = Dem::new(l, g, 1.2e-8, 0.17);
     let e = dem.run(100).unwrap_err();
     assert_eq!(e.exit_code(), 3);
     let msg = e.to_string();
-    assert!(msg.contains("time step 0.00000001 s") && msg.contains("grains 0 and 1") && msg.contains("dem.time_step_s"), "{msg}");
+    assert!(msg.contains("time step 0.000000012 s") && msg.contains("grains 0 and 1") && msg.contains("dem.time_step_s"), "{msg}");
     // and at the default step the same impact runs
     let mut g = Grains::new(vec![[0.0; 3], [2.0 * R + 1e-9, 0.0, 0.0]], vec![R, R], RHO);
     g.velocity[0] = [10.0, 0.0, 0.0];

@@ -181,7 +181,7 @@ fn the_probe_extrapolates_the_creep_growth_and_refuses_a_rigid_phase_that_would_
     cfg.entry.max_dem_time_s = Some(2e-4);
     let s = run(&cfg);
     let m = s.mechanics;
-    let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.dem.time_step_s;
+    let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.coupling.rigid_probe_time_step_s;
     assert!(m.creep_speed_m_s < cfg.coupling.rigid_creep_speed_m_s, "the creep speed alone passes: {}", m.creep_speed_m_s);
     assert!(m.predicted_deformation_m > 1e-6, "predicted {} m", m.predicted_deformation_m);
     // the creep grows about linearly (p ≈ 1) at 200 km, where contacts are past their caps
@@ -222,7 +222,7 @@ fn the_probe_extrapolates_the_creep_growth_and_refuses_a_rigid_phase_that_would_
 fn a_grain_leaving_the_domain_is_handed_over_once() {
     let mut cfg = small_config(5e-8, 110e3);
     cfg.coupling.mechanics = Mechanics::Dem;
-    cfg.coupling.dem_steps_per_transient_step = 2000;
+    cfg.coupling.dem_steps_per_transient_step = 1000; // 10 µs
     cfg.flow.domain_size_m = 0.004;
     cfg.entry.max_dem_time_s = Some(4e-4);
     let (mut id, mut x, mut r, mut m) = aggregate(&cfg);

@@ -405,6 +405,22 @@ pub struct Dem {
     /// or "explicit" (the forces of the half-step velocities, as the paper;
     /// unstable beyond ~5e-9 s). docs/model.md.
     pub friction_integration: FrictionIntegration,
+    /// How the normal dissipation A v_n √δ of Eq. 25 is stepped with implicit
+    /// friction: "path" (default; its impulse (2/3) k_h A Δ(δ^{3/2}) from the path
+    /// the grains take, half before and half after the drift, the clamp as a floor;
+    /// second order and stable at any step) or "predicted" (a force of the velocity
+    /// predicted for the step's end; first order). docs/model.md.
+    pub normal_dissipation: NormalDissipation,
+}
+
+/// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NormalDissipation {
+    /// The impulse (2/3) k_h A Δ(δ^{3/2}) of the path, in the damper sweep.
+    Path,
+    /// A force of the velocity predicted for the step's end, in the force loop.
+    Predicted,
 }
 
 /// Reading of the rolling and twisting damping law (`dem.roll_twist_damping`).
@@ -431,12 +447,13 @@ pub enum FrictionIntegration {
 impl Default for Dem {
     fn default() -> Self {
         Dem {
-            time_step_s: 5e-9,
+            time_step_s: 1e-8,
             dissipation_s: 3.26e-7,
             tangential_damping_kg_s: 2.5e-2,
             roll_twist_damping_factor: 0.4,
             roll_twist_damping: RollTwistDamping::Consistent,
             friction_integration: FrictionIntegration::Implicit,
+            normal_dissipation: NormalDissipation::Path,
         }
     }
 }
@@ -483,10 +500,15 @@ pub struct Coupling {
     pub mechanics: Mechanics,
     /// Transient step: heat step, rigid-body step and history row of the rigid phase (s). Default 1e-3.
     pub transient_step_s: f64,
-    /// DEM steps per transient step in the DEM phase (its heat step and history row). Default 1000.
+    /// DEM steps per transient step in the DEM phase (its heat step and history row). Default 500
+    /// (5 µs at the default dem.time_step_s).
     pub dem_steps_per_transient_step: u64,
     /// DEM steps of the probe that decides whether the aggregate may fly as a rigid body. Default 2000.
     pub rigid_probe_steps: u64,
+    /// The probe's own DEM step (s). Default 5e-9: the step its thresholds were set at (10 µs of
+    /// probe); its creep-growth exponent depends on the step (docs/model.md, "Steps counted in the
+    /// coupled stage").
+    pub rigid_probe_time_step_s: f64,
     /// Largest rms grain velocity relative to the rigid motion, at the probe's end, for which the aggregate
     /// flies as a rigid body (m/s). Default 5e-5 (5 µm of neglected creep per 0.1 s).
     pub rigid_creep_speed_m_s: f64,
@@ -537,8 +559,9 @@ impl Default for Coupling {
             rotation_angle_deg: 5.0,
             mechanics: Mechanics::Auto,
             transient_step_s: 1e-3,
-            dem_steps_per_transient_step: 1000,
+            dem_steps_per_transient_step: 500,
             rigid_probe_steps: 2000,
+            rigid_probe_time_step_s: 5e-9,
             rigid_creep_speed_m_s: 5e-5,
             rigid_max_yielding_fraction: 0.5,
             rigid_max_interval_s: 0.1,

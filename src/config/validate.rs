@@ -266,6 +266,7 @@ impl Config {
         if c.dem_steps_per_transient_step == 0 {
             return Err(Error::value("coupling.dem_steps_per_transient_step", "0", "must be an integer >= 1"));
         }
+        positive("coupling.rigid_probe_time_step_s", c.rigid_probe_time_step_s)?;
         if c.rigid_probe_steps < 10 {
             return Err(Error::value("coupling.rigid_probe_steps", c.rigid_probe_steps, "must be an integer >= 10"));
         }

@@ -4,7 +4,7 @@
 //! by backward Euler, drift, normal force, half kick; with explicit friction,
 //! velocity Verlet with every force of the half-step velocities.
 
-use super::contact::implicit::{relax_dampers, Body, DamperFactors};
+use super::contact::implicit::{normal_damper, normal_state, relax_dampers, Body, DamperFactors, NormalState};
 use super::contact::ringl_urbassek::{contact, normal_force_with, ContactLaw, ContactResult, Pair, PairConstants};
 use super::contact::{adhesion_force, equilibrium_overlap, reduced_radius};
 use crate::error::{Error, Result};
@@ -82,7 +82,7 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
         let t_max = (5.0 * m_red * vn_in * vn_in / (4.0 * k_h)).powf(0.4) / vn_in;
         // (between one and MIN_COLLISION_STEPS steps the run itself stops
         // with a numerical error at first contact, naming the grains)
-        let limit = t_max / super::system::MIN_COLLISION_STEPS;
+        let limit = t_max / super::system::min_collision_steps(law);
         if vn_in > 0.0 && c.time_step_s > t_max {
             return Err(Error::value(
                 "dem.time_step_s",
@@ -91,7 +91,7 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
                     "must be at most {limit:.3e} s for a collision at {} m/s: it reaches its deepest overlap in {t_max:.3e} s, \
                      which needs at least {} steps",
                     crate::config::num(vn_in),
-                    super::system::MIN_COLLISION_STEPS
+                    super::system::min_collision_steps(law)
                 ),
             ));
         }
@@ -116,6 +116,30 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     };
     // velocity change of each grain by the last friction step (implicit)
     let mut fric = [[[0.0; 3]; 2]; 2];
+    // the normal dissipation as an impulse from the path (`dem.normal_dissipation = "path"`)
+    let path = implicit && law.normal_dissipation == crate::config::NormalDissipation::Path;
+    let mut normal = NormalState::default();
+    let k_h = k_pair.k_hertz(law);
+    let k_n = 1.0 / m[0] + 1.0 / m[1];
+    let normal_impulse = |bi: &mut Body, bj: &mut Body, d_vec: [f64; 3], d: f64, s: &NormalState| {
+        let n = d_vec.map(|c| c / d);
+        let u = (0..3).map(|c| (bi.v[c] - bj.v[c]) * n[c]).sum::<f64>();
+        let j = normal_damper(law.dissipation, k_h, s, u, k_n, dt);
+        for c in 0..3 {
+            bi.v[c] -= j * n[c] * bi.inv_mass;
+            bj.v[c] += j * n[c] * bj.inv_mass;
+        }
+    };
+    // the state of the normal dissipation at the positions after a drift, from the
+    // velocity predicted for the step's end
+    let next_state = |s: &NormalState, x: &[[f64; 3]; 2], vp: &[[f64; 3]; 2]| {
+        let d_vec = [x[1][0] - x[0][0], x[1][1] - x[0][1], x[1][2] - x[0][2]];
+        let d = norm(d_vec);
+        let ov = ri + rj - d;
+        let u = (0..3).map(|c| (vp[0][c] - vp[1][c]) * d_vec[c]).sum::<f64>() / d;
+        let f = if ov > 0.0 { normal_force_with(law, &k_pair, ov, 0.0) } else { 0.0 };
+        normal_state(law.dissipation, k_h, ov, s, true, u, f, k_n, dt)
+    };
     loop {
         let mut vh = v;
         let mut wh = w;
@@ -128,10 +152,15 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
         fric = [[[0.0; 3]; 2]; 2];
         if implicit {
             let (d_vec, d, ov) = overlap_of(&x);
-            if ov > 0.0 && d > 0.0 {
+            if (ov > 0.0 || (path && normal.last >= 0.0)) && d > 0.0 {
                 let mut b = [0, 1].map(|g| Body { v: vh[g], w: wh[g], inv_mass: 1.0 / m[g], inv_inertia: 1.0 / inertia[g] });
                 let [bi, bj] = &mut b;
-                relax_dampers(law, &k_pair, &factors, d_vec, d, ov, dt, bi, bj);
+                if path {
+                    normal_impulse(&mut *bi, &mut *bj, d_vec, d, &normal);
+                }
+                if ov > 0.0 {
+                    relax_dampers(law, &k_pair, &factors, d_vec, d, ov, dt, bi, bj);
+                }
                 for g in 0..2 {
                     for k in 0..3 {
                         fric[0][g][k] = b[g].v[k] - vh[g][k];
@@ -153,7 +182,10 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
             let (d_vec, d, ov) = overlap_of(&x);
             (ov > 0.0 && d > 0.0).then(|| {
                 let vp = [0, 1].map(|g| [0, 1, 2].map(|k| vh[g][k] + 0.5 * dt * a[g][k] + 0.5 * fric[0][g][k]));
-                let vn = (0..3).map(|k| (vp[0][k] - vp[1][k]) * d_vec[k]).sum::<f64>() / d;
+                let vn = if path { 0.0 } else { (0..3).map(|k| (vp[0][k] - vp[1][k]) * d_vec[k]).sum::<f64>() / d };
+                if path {
+                    normal = next_state(&normal, &x, &vp);
+                }
                 let f = normal_force_with(law, &k_pair, ov, vn) / d;
                 ContactResult { overlap: ov, force_i: d_vec.map(|c| f * c), ..Default::default() }
             })
@@ -168,6 +200,17 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
                 v = vh;
                 w = wh;
                 fric = [[[0.0; 3]; 2]; 2];
+                if path {
+                    normal = next_state(&normal, &x, &v);
+                }
+                if path && normal.last >= 0.0 {
+                    // the second half of the last step's normal dissipation
+                    let (d_vec, d, _) = overlap_of(&x);
+                    let mut b = [0, 1].map(|g| Body { v: v[g], w: w[g], inv_mass: 1.0 / m[g], inv_inertia: 1.0 / inertia[g] });
+                    let [bi, bj] = &mut b;
+                    normal_impulse(bi, bj, d_vec, d, &normal);
+                    (v[0], v[1]) = (b[0].v, b[1].v);
+                }
                 if normal_speed(&x, &v) < 0.0 || steps > 1 {
                     let vn_out = normal_speed(&x, &v);
                     let e1 = kinetic(m, inertia, &v, &w);
@@ -202,11 +245,11 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
                     let vn = normal_speed(&x, &vh);
                     let m_red = m[0] * m[1] / total;
                     let steps = (5.0 * m_red * vn * vn / (4.0 * k_h)).powf(0.4) / (vn * dt);
-                    if vn > 0.0 && steps < super::system::MIN_COLLISION_STEPS {
+                    if vn > 0.0 && steps < super::system::min_collision_steps(law) {
                         return Err(Error::Numerical(format!(
                             "collision of grains 0 and 1 at {vn} m/s: time step {dt} s resolves it in only {steps:.1} steps \
                              to the deepest overlap (at least {} are needed); reduce dem.time_step_s",
-                            super::system::MIN_COLLISION_STEPS
+                            super::system::min_collision_steps(law)
                         )));
                     }
                 }

@@ -27,7 +27,7 @@ mod clumps;
 pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
-use super::contact::implicit::{damper_impulses, relax_dampers, Body, DamperFactors};
+use super::contact::implicit::{damper_impulses, normal_damper, normal_state, relax_dampers, Body, DamperFactors, NormalState, NOT_STEPPED};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
@@ -304,8 +304,12 @@ pub struct Dem {
     /// Velocity and angular-velocity change of each grain by the last friction sweep.
     fric_dv: Vec<V3>,
     fric_dw: Vec<V3>,
-    /// Velocity predicted for the end of the step (for the normal dissipation).
+    /// Velocity predicted for the end of the step (the normal dissipation
+    /// "predicted"; the sub- or super-critical count of a new contact).
     v_pred: Vec<V3>,
+    /// Per pair, what the normal dissipation "path" keeps between sweeps
+    /// (written by the force loop, read by the sweep).
+    normal: Vec<NormalState>,
     /// A new contact of the last pair loop that the step resolves too coarsely:
     /// (steps to its deepest overlap, i, j).
     unresolved: Option<(f64, u32, u32)>,
@@ -340,9 +344,24 @@ pub struct Dem {
 }
 
 /// Fewest steps to the deepest overlap of a new contact (an elastic Hertz
-/// estimate) that the step may take: below it the collision is not resolved
-/// (restitution off by tens of per cent; docs/validation.md) and the run stops.
+/// estimate) that the step may take with the normal dissipation "predicted" or
+/// the explicit scheme: below it the collision is not resolved (restitution
+/// off by tens of per cent; docs/validation.md) and the run stops.
 pub const MIN_COLLISION_STEPS: f64 = 6.0;
+
+/// The same with the normal dissipation "path": its impulse is exact along
+/// the path, and the restitution of head-on impacts of 0.3–10 m/s stays within
+/// 1.5 % of its dt → 0 value down to ~3.3 steps (docs/validation.md).
+pub const MIN_COLLISION_STEPS_PATH: f64 = 3.5;
+
+/// The fewest steps to the deepest overlap that `law` resolves.
+pub fn min_collision_steps(law: &ContactLaw) -> f64 {
+    if law.path_dissipation() {
+        MIN_COLLISION_STEPS_PATH
+    } else {
+        MIN_COLLISION_STEPS
+    }
+}
 
 /// A shared pointer into a per-grain array, written by the friction sweep at
 /// grain indices that no other pair of the same colour touches.
@@ -350,6 +369,7 @@ pub const MIN_COLLISION_STEPS: f64 = 6.0;
 struct GrainPtr(*mut V3);
 unsafe impl Send for GrainPtr {}
 unsafe impl Sync for GrainPtr {}
+
 impl GrainPtr {
     /// The entry of grain `i` (a method, so that closures capture the wrapper).
     fn at(self, i: usize) -> *mut V3 {
@@ -481,6 +501,7 @@ impl Dem {
             fric_dv: vec![[0.0; 3]; n],
             fric_dw: vec![[0.0; 3]; n],
             v_pred: grains.velocity.clone(),
+            normal: vec![],
             unresolved: None,
             grain_ids: vec![],
             clumps: vec![],
@@ -506,6 +527,10 @@ impl Dem {
         }
         d.counters.bonds = d.pairs.iter().filter(|p| p.in_contact).count() as u64;
         d.compute_forces(None);
+        // a bond present at the start has no normal dissipation due from before it
+        for s in d.normal.iter_mut() {
+            s.last = s.now;
+        }
         d.energy_prev = Some(d.energy());
         d
     }
@@ -578,9 +603,16 @@ impl Dem {
             cells.entry(key(p)).or_default().push(i as u32);
         }
         let clump_of = &self.clump_of;
-        let mut old: HashMap<(u32, u32), bool> = self.pairs.iter().map(|p| ((p.i, p.j), p.in_contact)).collect();
-        // the bonds of dissolved clumps are bonds again
-        old.extend(self.restored.drain(..).map(|b| (b, true)));
+        let state = |k: usize| self.normal.get(k).copied().unwrap_or_default();
+        let mut old: HashMap<(u32, u32), (bool, NormalState)> =
+            self.pairs.iter().enumerate().map(|(k, p)| ((p.i, p.j), (p.in_contact, state(k)))).collect();
+        // the bonds of dissolved clumps are bonds again (their normal dissipation starts anew)
+        let at_rest = |&(i, j): &(u32, u32)| {
+            let r_sum = g.radius[i as usize] + g.radius[j as usize];
+            NormalState::at_rest(r_sum - d2(&g.position[i as usize], &g.position[j as usize]).sqrt())
+        };
+        old.extend(self.restored.drain(..).map(|b| (b, (true, at_rest(&b)))));
+        let mut normal = Vec::with_capacity(self.pairs.len().max(n));
         let mut pairs = Vec::with_capacity(self.pairs.len().max(n));
         for i in 0..n {
             let (cx, cy, cz) = key(&g.position[i]);
@@ -595,9 +627,10 @@ impl Dem {
                                 }
                                 let cut = g.radius[i] + g.radius[ju] + self.skin_m;
                                 if d2(&g.position[i], &g.position[ju]) < cut * cut {
-                                    let in_contact = old.get(&(i as u32, j)).copied().unwrap_or(false);
+                                    let (in_contact, state) = old.get(&(i as u32, j)).copied().unwrap_or_default();
                                     let r_sum = g.radius[i] + g.radius[ju];
                                     pairs.push(PairEntry { i: i as u32, j, r_sum, in_contact });
+                                    normal.push(((i as u32, j), state));
                                 }
                             }
                         }
@@ -606,6 +639,8 @@ impl Dem {
             }
         }
         pairs.sort_by_key(|p| (p.i, p.j));
+        normal.sort_by_key(|e| e.0);
+        let normal: Vec<NormalState> = normal.into_iter().map(|e| e.1).collect();
         // a contact that was in the old list but is no longer a neighbour has separated
         let kept: std::collections::HashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
         let inside = |p: &PairEntry| clump_of[p.i as usize] != NO_CLUMP && clump_of[p.i as usize] == clump_of[p.j as usize];
@@ -653,6 +688,7 @@ impl Dem {
             self.pair_yielded = pairs.iter().map(|p| std::sync::atomic::AtomicBool::new(was.contains(&(p.i, p.j)))).collect();
         }
         self.pairs = pairs;
+        self.normal = normal;
         self.out = vec![PairOut::default(); self.pairs.len()];
         self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
 
@@ -667,6 +703,7 @@ impl Dem {
         let g = &self.grains;
         let law = &self.law;
         let implicit = law.implicit_friction();
+        let path = law.path_dissipation();
         let v_pred = &self.v_pred;
         let v_stick = self.sticking_speed_m_s;
         // a new contact is resolved by about δ_max / (v_n dt) steps to its deepest
@@ -680,7 +717,10 @@ impl Dem {
         };
         // returns the pair's event: 0 nothing, 1/2 bond formed (sub-/super-critical), 3 broken
         // returns the event and the overlap relative to r_red (0 without contact)
-        let eval_pair = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| -> (u8, f64, bool, f64) {
+        // "path": a step has passed since the last force loop (else the same positions again)
+        let shift = kick_dt.is_some();
+        let dt_state = kick_dt.unwrap_or(self.time_step_s);
+        let eval_pair = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3, ns: &mut NormalState| -> (u8, f64, bool, f64) {
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&g.position[i], &g.position[j]);
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -688,6 +728,9 @@ impl Dem {
             if dd >= p.r_sum * p.r_sum || dd == 0.0 {
                 *o = PairOut::default();
                 *tj = [0.0; 3];
+                if path && (ns.now >= 0.0 || ns.last >= 0.0) {
+                    *ns = NormalState { last: if shift { ns.now } else { ns.last }, now: NOT_STEPPED, slope: 0.0 };
+                }
                 let ev = if p.in_contact { 3 } else { 0 };
                 p.in_contact = false;
                 return (ev, 0.0, false, f64::INFINITY);
@@ -710,7 +753,13 @@ impl Dem {
                 // normal forces only: the friction is the sweep's (no moment about the centres)
                 let (vi, vj) = (&v_pred[i], &v_pred[j]);
                 let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
-                let f = normal_force_with(law, k, overlap, vn) / d;
+                // "path": the dissipation is the sweep's impulse, the force is conservative
+                let f_n = normal_force_with(law, k, overlap, if path { 0.0 } else { vn });
+                if path {
+                    let k_n = g.inv_mass[i] + g.inv_mass[j];
+                    *ns = normal_state(law.dissipation, k.k_hertz(law), overlap, ns, shift, vn, f_n, k_n, dt_state);
+                }
+                let f = f_n / d;
                 o.force_i = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
                 let ev = new_contact(p, vn);
                 let res = if ev > 0 { resolution(k, i, j, vn) } else { f64::INFINITY };
@@ -731,8 +780,8 @@ impl Dem {
         let (clump_of, wake) = (&self.clump_of, &self.clump_wake);
         // (or one that two more steps at the pair's relative speed would make)
         let dt_now = kick_dt.unwrap_or(self.time_step_s);
-        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3| {
-            let r = eval_pair(p, k, o, tj);
+        let eval = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3, ns: &mut NormalState| {
+            let r = eval_pair(p, k, o, tj, ns);
             if !wake.is_empty() {
                 let (ci, cj) = (clump_of[p.i as usize], clump_of[p.j as usize]);
                 let on_clump = ci != NO_CLUMP || cj != NO_CLUMP;
@@ -784,28 +833,35 @@ impl Dem {
                 .zip(self.consts.par_iter())
                 .zip(self.out.par_iter_mut())
                 .zip(self.out_torque_j.par_iter_mut())
+                .zip(self.normal.par_iter_mut())
                 .enumerate()
                 .with_min_len(CHUNK)
                 .fold(
                     || none,
-                    |a, (idx, (((p, k), o), tj))| {
-                        let (ev, rel, capped, res) = eval(p, k, o, tj);
+                    |a, (idx, ((((p, k), o), tj), ns))| {
+                        let (ev, rel, capped, res) = eval(p, k, o, tj, ns);
                         tally(a, (ev, rel, capped, res, idx))
                     },
                 )
                 .reduce(|| none, merge)
         } else {
             let mut a = none;
-            for (idx, (((p, k), o), tj)) in
-                self.pairs.iter_mut().zip(self.consts.iter()).zip(self.out.iter_mut()).zip(self.out_torque_j.iter_mut()).enumerate()
+            for (idx, ((((p, k), o), tj), ns)) in self
+                .pairs
+                .iter_mut()
+                .zip(self.consts.iter())
+                .zip(self.out.iter_mut())
+                .zip(self.out_torque_j.iter_mut())
+                .zip(self.normal.iter_mut())
+                .enumerate()
             {
-                let (ev, rel, capped, res) = eval(p, k, o, tj);
+                let (ev, rel, capped, res) = eval(p, k, o, tj, ns);
                 a = tally(a, (ev, rel, capped, res, idx));
             }
             a
         };
         self.worst = if worst > 0.0 { (worst, self.pairs[worst_k].i, self.pairs[worst_k].j) } else { (0.0, 0, 0) };
-        if least_res < MIN_COLLISION_STEPS {
+        if least_res < min_collision_steps(&self.law) {
             let p = &self.pairs[least_k];
             self.unresolved = Some((least_res, p.i, p.j));
         }
@@ -1140,9 +1196,11 @@ impl Dem {
         let (clump_of, clumped) = (&self.clump_of, !self.clumps.is_empty());
         let (pdp, pdl) = (GrainPtr(self.clump_dp.as_mut_ptr()), GrainPtr(self.clump_dl.as_mut_ptr()));
         let yielded = &self.pair_yielded;
+        let path = law.path_dissipation();
+        let normal = &self.normal;
         let relax = |k: u32| -> u64 {
             let p = &pairs[k as usize];
-            if !p.in_contact {
+            if !p.in_contact && !(path && normal[k as usize].last >= 0.0) {
                 return 0;
             }
             let (i, j) = (p.i as usize, p.j as usize);
@@ -1150,7 +1208,7 @@ impl Dem {
             let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
             let d = norm(d_vec);
             let overlap = p.r_sum - d;
-            if overlap <= 0.0 || d == 0.0 {
+            if d == 0.0 || (overlap <= 0.0 && !path) {
                 return 0;
             }
             // SAFETY: i ≠ j, and no pair swept at the same time touches grain i or j (the
@@ -1159,6 +1217,33 @@ impl Dem {
             let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
             let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
             let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
+            if path {
+                // the normal dissipation of Eq. 25, as the impulse of the path
+                let inv_d = 1.0 / d;
+                let n = [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d];
+                let u = (bi.v[0] - bj.v[0]) * n[0] + (bi.v[1] - bj.v[1]) * n[1] + (bi.v[2] - bj.v[2]) * n[2];
+                let jn = normal_damper(law.dissipation, consts[k as usize].k_hertz(law), &normal[k as usize], u, im[i] + im[j], dt);
+                for c in 0..3 {
+                    bi.v[c] -= jn * n[c] * im[i];
+                    bj.v[c] += jn * n[c] * im[j];
+                }
+                if clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP) {
+                    // SAFETY: as for the velocities (the same grains, the same exclusivity)
+                    let (dpi, dpj) = unsafe { (&mut *pdp.at(i), &mut *pdp.at(j)) };
+                    for c in 0..3 {
+                        if clump_of[i] != NO_CLUMP {
+                            dpi[c] -= jn * n[c];
+                        }
+                        if clump_of[j] != NO_CLUMP {
+                            dpj[c] += jn * n[c];
+                        }
+                    }
+                }
+                if overlap <= 0.0 {
+                    (*vi, *vj) = (bi.v, bj.v);
+                    return 0;
+                }
+            }
             let y = if clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP) {
                 let (y, imp) = damper_impulses(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &bi, &bj);
                 imp.apply(&mut bi, &mut bj);
@@ -1282,12 +1367,13 @@ impl Dem {
             let rel = [0, 1, 2].map(|k| g.velocity[a][k] - g.velocity[b][k]);
             return Err(Error::Numerical(format!(
                 "DEM step {} (t = {} s, time step {} s): {} collide at {:.3} m/s, which the step resolves \
-                 in only {steps:.1} steps to the deepest overlap (at least {MIN_COLLISION_STEPS} are needed); reduce dem.time_step_s",
+                 in only {steps:.1} steps to the deepest overlap (at least {} are needed); reduce dem.time_step_s",
                 self.counters.steps,
                 self.time_s,
                 dt,
                 self.pair_name(a, b),
-                norm(rel)
+                norm(rel),
+                min_collision_steps(&self.law)
             )));
         }
         if self.counters.steps.is_multiple_of(self.check_interval) {

@@ -34,8 +34,8 @@ def test_the_stage_converges_to_the_ode(a_s):
     # dt → 0: the stage's bisection stops at a relative width of 1e-4
     fine = dem(a_s, 1e-10)
     assert abs(fine / exact - 1) < 3e-4, (fine, exact)
-    # the default step (5e-9 s): within the 1 % that docs/validation.md states
-    default = dem(a_s, 5e-9)
+    # the default step (1e-8 s): within the 1 % that docs/validation.md states
+    default = dem(a_s, 1e-8)
     assert abs(default / exact - 1) < 0.01, (default, exact)
     if a_s == 3.26e-7:
         # the default A gives 0.1687 m/s: the paper's 0.17 m/s within 1 %

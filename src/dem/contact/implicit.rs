@@ -14,8 +14,9 @@
 //! in the law: the impulse is the cap times dt, and the two branches meet
 //! continuously (η|u'| = cap on both sides).
 //!
-//! The normal viscoelastic term A v_n √δ of Eq. 25 is not here: it is part of
-//! the clamped repulsion max(0, …) and stays in the force loop.
+//! The normal viscoelastic term A v_n √δ of Eq. 25 is here as an impulse from
+//! the path ([`normal_damper`], `dem.normal_dissipation = "path"`), or stays in
+//! the force loop with the velocity predicted for the step's end ("predicted").
 //!
 //! Sign conventions are those of [`super::ringl_urbassek`]: n̂ from i to j,
 //! the friction force acts on i at the contact point (a_i n̂ from i) and its
@@ -212,6 +213,120 @@ pub fn damper_impulses(
     (y, imp)
 }
 
+/// `NormalState::last` and `now` of a pair that did not touch.
+pub const NOT_STEPPED: f64 = -1.0;
+
+/// δ^{3/2} of an overlap, 0 apart.
+#[inline(always)]
+pub fn pow15(overlap: f64) -> f64 {
+    if overlap > 0.0 {
+        overlap * overlap.sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// What the normal dissipation "path" keeps of one pair (docs/model.md): δ^{3/2}
+/// at the last sweep and at the coming one (or [`NOT_STEPPED`] where the pair
+/// did not touch), and the secant of δ^{3/2} over the drift the coming step is
+/// expected to make. The force loop, which has the overlap anyway, writes it;
+/// the sweep only reads it, so that no square root or division lies on the
+/// sweep's chain of dependent velocity updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalState {
+    pub last: f64,
+    pub now: f64,
+    pub slope: f64,
+}
+
+impl Default for NormalState {
+    fn default() -> Self {
+        NormalState { last: NOT_STEPPED, now: NOT_STEPPED, slope: 0.0 }
+    }
+}
+
+impl NormalState {
+    /// A bond as it stands: no dissipation due from before.
+    pub fn at_rest(overlap: f64) -> Self {
+        let p = if overlap > 0.0 { pow15(overlap) } else { NOT_STEPPED };
+        NormalState { last: p, now: p, slope: 1.5 * overlap.max(0.0).sqrt() }
+    }
+}
+
+/// The impulse of the normal dissipation still due from the last step (the
+/// second half of its path; for a pair that touches without having been
+/// stepped, its whole first step), before the approach speed `u` is known.
+/// `c` = (2/3) k_h A.
+#[inline(always)]
+fn second_half(c: f64, k_h: f64, s: &NormalState, dt: f64) -> f64 {
+    let now = s.now.max(0.0);
+    if s.last >= 0.0 {
+        (0.5 * c * (now - s.last)).max(-0.25 * dt * k_h * (s.last + now))
+    } else if s.now > 0.0 {
+        c * now
+    } else {
+        0.0
+    }
+}
+
+/// The force loop's part of the normal dissipation "path": the state of a pair
+/// at overlap `overlap` (≤ 0 apart) for the coming sweep, from its state `prev`
+/// at the last one (`shift`: a step has passed since; false when the forces are
+/// evaluated again at the same positions). The drift is estimated from
+/// `u_end` (the approach speed predicted for the step's end), the pair's own
+/// normal force `f` (N, positive pulling i to j) over the coming half kick and
+/// the impulse due from the last step; `k_n` = 1/m_i + 1/m_j.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn normal_state(a: f64, k_h: f64, overlap: f64, prev: &NormalState, shift: bool, u_end: f64, f: f64, k_n: f64, dt: f64) -> NormalState {
+    let last = if shift { prev.now } else { prev.last };
+    if overlap <= 0.0 {
+        return NormalState { last, now: NOT_STEPPED, slope: 0.0 };
+    }
+    let sd = overlap.sqrt();
+    let mut s = NormalState { last, now: overlap * sd, slope: 1.5 * sd };
+    let c = 2.0 / 3.0 * k_h * a;
+    let du = dt * (u_end + k_n * (0.5 * dt * f - second_half(c, k_h, &s, dt)));
+    if du.abs() > 1e-12 * overlap {
+        s.slope = (pow15(overlap + du) - s.now) / du;
+    }
+    s
+}
+
+/// The sweep's part of the normal dissipation A v_n √δ of Eq. 25 for one pair
+/// (`dem.normal_dissipation = "path"`, docs/model.md): since k_h A √δ dδ/dt =
+/// d/dt[(2/3) k_h A δ^{3/2}], its impulse over any stretch of the path is
+/// (2/3) k_h A Δ(δ^{3/2}), exact for the path the grains take. Each step's
+/// share is given in two halves, symmetric about the drift: the first before
+/// the drift, implicit in the drift it causes (u' = u − k_n J(u'), with the
+/// secant `s.slope` of δ^{3/2}), the second at the next sweep, from the
+/// overlap the drift actually reached. The clamp max(0, …) of Eq. 25 becomes a
+/// floor on each half: the repulsion over the half step, Hertz plus
+/// dissipation, is not negative (J ≥ −¼ dt k_h (δ_0^{3/2} + δ_1^{3/2})). A
+/// pair that touches without having been stepped takes its whole first step
+/// late, at most what stops its approach.
+///
+/// `u` = (v_i − v_j)·n̂ is the pair's normal approach speed now, `k_n` = 1/m_i
+/// + 1/m_j, `k_h` = (2/3) E/(1−ν²) √r_red. Returns the repulsive impulse J (on
+/// i: −J n̂, on j: +J n̂; u changes by −k_n J).
+#[inline(always)]
+pub fn normal_damper(a: f64, k_h: f64, s: &NormalState, u: f64, k_n: f64, dt: f64) -> f64 {
+    let c = 2.0 / 3.0 * k_h * a;
+    let mut j = second_half(c, k_h, s, dt);
+    if s.last < 0.0 {
+        j = j.min(u.max(0.0) / k_n);
+    }
+    if s.now <= 0.0 {
+        return j;
+    }
+    // the first half of this step (the factor does not depend on u: off the chain)
+    let g = 0.5 * c * s.slope * dt;
+    let u1 = (u - k_n * j) * (1.0 / (1.0 + g * k_n));
+    // the floor, with the secant's δ^{3/2} at the drift's end
+    let p1 = s.now + s.slope * dt * u1;
+    j + (g * u1).max(-0.25 * dt * k_h * (s.now + p1.max(0.0)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +377,76 @@ mod tests {
 
     fn energy(b: &[Body; 2]) -> f64 {
         b.iter().map(|g| 0.5 * dot(g.v, g.v) / g.inv_mass + 0.5 * dot(g.w, g.w) / g.inv_inertia).sum()
+    }
+
+    /// (2/3) k_h A, k_h of a 25 µm / 30 µm pair.
+    fn normal_constants() -> (f64, f64, f64) {
+        let l = law();
+        let k_h = PairConstants::new(25e-6, 30e-6).k_hertz(&l);
+        (l.dissipation, k_h, 2.0 / 3.0 * k_h * l.dissipation)
+    }
+
+    #[test]
+    fn the_normal_dissipation_of_a_path_is_the_change_of_two_thirds_k_h_a_delta_to_the_three_halves() {
+        // infinitely heavy grains (k_n = 0): the path is the one prescribed, the
+        // drift the one predicted; the impulses of consecutive sweeps must add up
+        // to (2/3) k_h A Δ(δ^{3/2}) over the whole path, approach and recession
+        let (a, k_h, c) = normal_constants();
+        let dt = 1e-8;
+        let speeds = [0.05, 0.03, 0.01, -0.001, -0.002, -0.001];
+        let mut delta = 1e-9;
+        let mut s = NormalState::at_rest(delta);
+        let start = pow15(delta);
+        let mut total = 0.0;
+        for (step, &u) in speeds.iter().enumerate() {
+            s = normal_state(a, k_h, delta, &s, step > 0, u, 0.0, 0.0, dt);
+            total += normal_damper(a, k_h, &s, u, 0.0, dt);
+            delta += dt * u;
+        }
+        // the last step's second half, at the next sweep
+        s = normal_state(a, k_h, delta, &s, true, 0.0, 0.0, 0.0, dt);
+        total += second_half(c, k_h, &s, dt);
+        let expect = c * (pow15(delta) - start);
+        assert!(delta > 1e-9, "{delta}");
+        assert!((total - expect).abs() <= 1e-9 * c * start, "{total} vs {expect}");
+    }
+
+    #[test]
+    fn each_half_is_floored_at_zero_repulsion_and_a_late_first_step_never_reverses_the_approach() {
+        let (a, k_h, c) = normal_constants();
+        let dt = 1e-8;
+        // receding at 1 m/s from 1 nm: A|u| = 3e-7 m ≫ δ, the clamp of Eq. 25 holds
+        let s = normal_state(a, k_h, 1e-9, &NormalState::at_rest(1e-9), false, -1.0, 0.0, 0.0, dt);
+        let j = normal_damper(a, k_h, &s, -1.0, 0.0, dt);
+        let floor = -0.25 * dt * k_h * pow15(1e-9); // δ_1 < 0: only δ_0 counts
+        assert!((j - floor).abs() <= 1e-12 * floor.abs(), "{j} vs {floor}");
+        // a contact 10 nm deep that was never stepped, approaching at 0.1 m/s:
+        // its late first step would be c δ^{3/2}, far more than stops it
+        let (m_i, m_j) = (grain(25e-6).0, grain(30e-6).0);
+        let k_n = m_i + m_j;
+        let s = NormalState { last: NOT_STEPPED, now: pow15(1e-8), slope: 1.5 * 1e-4 };
+        assert!(c * s.now > 0.1 / k_n);
+        let j = normal_damper(a, k_h, &s, 0.1, k_n, dt);
+        assert!((j * k_n / 0.1 - 1.0).abs() < 1e-12, "stopped, not reversed: {}", 0.1 - k_n * j);
+    }
+
+    #[test]
+    fn the_first_half_is_implicit_in_the_drift_it_causes() {
+        // a bonded pair approaching slowly (δ changes by 1e-3 of itself): the first
+        // half is (1/2) c s dt u', u' = u / (1 + (1/2) c s dt k_n), the trapezoidal
+        // factor, stable and never reversing the motion at any step
+        let (a, k_h, c) = normal_constants();
+        let k_n = grain(25e-6).0 + grain(30e-6).0;
+        for dt in [1e-9, 1e-8, 1e-6] {
+            let delta = 1e-9;
+            let u = 1e-3 * delta / dt;
+            let s = NormalState { last: pow15(delta), now: pow15(delta), slope: 1.5 * delta.sqrt() };
+            let j = normal_damper(a, k_h, &s, u, k_n, dt);
+            let g = 0.5 * c * s.slope * dt;
+            let expect = g * u / (1.0 + g * k_n);
+            assert!((j / expect - 1.0).abs() < 1e-12, "{dt:e}: {j} vs {expect}");
+            assert!(u - k_n * j > 0.0 && u - k_n * j < u);
+        }
     }
 
     #[test]

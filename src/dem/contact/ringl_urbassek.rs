@@ -35,6 +35,9 @@ pub struct ContactLaw {
     /// How the dampers are stepped (`dem.friction_integration`): the DEM and the
     /// two-grain collision follow it.
     pub friction_integration: crate::config::FrictionIntegration,
+    /// How the normal dissipation is stepped with implicit friction
+    /// (`dem.normal_dissipation`).
+    pub normal_dissipation: crate::config::NormalDissipation,
 }
 
 impl ContactLaw {
@@ -50,6 +53,7 @@ impl ContactLaw {
             roll_twist_damping: cfg.dem.roll_twist_damping,
             critical_rolling_displacement: m.critical_rolling_displacement_m,
             friction_integration: cfg.dem.friction_integration,
+            normal_dissipation: cfg.dem.normal_dissipation,
         }
     }
 
@@ -89,6 +93,13 @@ impl ContactLaw {
     #[inline]
     pub fn implicit_friction(&self) -> bool {
         self.friction_integration == crate::config::FrictionIntegration::Implicit
+    }
+
+    /// Whether the normal dissipation is an impulse of the path in the damper
+    /// sweep ([`super::implicit::normal_damper`]) rather than a force.
+    #[inline]
+    pub fn path_dissipation(&self) -> bool {
+        self.implicit_friction() && self.normal_dissipation == crate::config::NormalDissipation::Path
     }
 
     /// η_roll = η_twist (kg m² s⁻¹) of a pair of reduced radius `r_red`, in the

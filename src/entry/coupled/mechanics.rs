@@ -273,7 +273,8 @@ pub fn policy(choice: Choice) -> Box<dyn MechanicsPolicy> {
     }
 }
 
-/// The DEM probe: `coupling.rigid_probe_steps` DEM steps from the rigid
+/// The DEM probe: `coupling.rigid_probe_steps` DEM steps of
+/// `coupling.rigid_probe_time_step_s` from the rigid
 /// motion under the current loads. The aggregate may fly as a rigid body if
 /// no more than `coupling.rigid_max_yielding_fraction` of the contacts are at
 /// a friction cap at the end, no bond formed or broke, and the rms grain speed
@@ -289,7 +290,7 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     // the loads of the transient, on every grain (the probe runs on one piece)
     let mut frame = state.frame;
     (g.external_force, _) = super::frame_loads(setup, &mut frame, &state.grains, &state.flow, |_| true, state.flow.load_factors().0);
-    let mut dem = Dem::new(setup.law, g, cfg.dem.time_step_s, setup.sticking_speed_m_s);
+    let mut dem = Dem::new(setup.law, g, cfg.coupling.rigid_probe_time_step_s, setup.sticking_speed_m_s);
     let c0 = dem.counters;
     // the creep at half the probe and at its end give the growth law
     let half = cfg.coupling.rigid_probe_steps / 2;
@@ -303,7 +304,7 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     ms.last_probe_s = state.time_s;
     ms.creep_speed_m_s = creep;
     ms.probe_yielding_fraction = c.yielding_contacts as f64 / c.bonds.max(1) as f64;
-    let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.dem.time_step_s;
+    let probe_s = cfg.coupling.rigid_probe_steps as f64 * cfg.coupling.rigid_probe_time_step_s;
     ms.probe_growth_exponent = growth_exponent(creep_half, creep);
     ms.predicted_deformation_m = predicted_deformation(creep, ms.probe_growth_exponent, probe_s, cfg.coupling.rigid_max_interval_s);
     Ok(c.bonds_formed == c0.bonds_formed
