@@ -41,8 +41,7 @@ fn the_breakup_scene_runs_from_the_intact_aggregate_to_the_products() {
 
     // the break-up: from one piece to pieces of a few tens of grains
     let h = table(&dir.join("entry_history.parquet"));
-    let (fragments, largest, broken) =
-        (column(&h, "fragments"), column(&h, "largest_fragment_grains"), column(&h, "bonds_broken"));
+    let (fragments, largest, broken) = (column(&h, "fragments"), column(&h, "largest_fragment_grains"), column(&h, "bonds_broken"));
     assert_eq!((fragments[0], largest[0]), (1.0, grains as f64), "starts intact");
     let last = fragments.len() - 1;
     // 6 ms at 120 km (docs/validation.md, eight seeds): 138 ± 10 fragments, the

@@ -27,7 +27,9 @@ mod clumps;
 pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
-use super::contact::implicit::{damper_impulses, normal_damper, normal_state, relax_dampers, Body, DamperFactors, NormalState, NOT_STEPPED};
+use super::contact::implicit::{
+    damper_impulses, normal_damper, normal_state, relax_dampers, Body, DamperFactors, NormalState, NOT_STEPPED,
+};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
@@ -720,62 +722,63 @@ impl Dem {
         // "path": a step has passed since the last force loop (else the same positions again)
         let shift = kick_dt.is_some();
         let dt_state = kick_dt.unwrap_or(self.time_step_s);
-        let eval_pair = |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3, ns: &mut NormalState| -> (u8, f64, bool, f64) {
-            let (i, j) = (p.i as usize, p.j as usize);
-            let (xi, xj) = (&g.position[i], &g.position[j]);
-            let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
-            let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
-            if dd >= p.r_sum * p.r_sum || dd == 0.0 {
-                *o = PairOut::default();
-                *tj = [0.0; 3];
-                if path && (ns.now >= 0.0 || ns.last >= 0.0) {
-                    *ns = NormalState { last: if shift { ns.now } else { ns.last }, now: NOT_STEPPED, slope: 0.0 };
-                }
-                let ev = if p.in_contact { 3 } else { 0 };
-                p.in_contact = false;
-                return (ev, 0.0, false, f64::INFINITY);
-            }
-            let d = dd.sqrt();
-            let overlap = p.r_sum - d;
-            let new_contact = |p: &mut PairEntry, vn: f64| {
-                if p.in_contact {
-                    0
-                } else {
-                    p.in_contact = true;
-                    if vn < v_stick {
-                        1
-                    } else {
-                        2
+        let eval_pair =
+            |p: &mut PairEntry, k: &PairConstants, o: &mut PairOut, tj: &mut V3, ns: &mut NormalState| -> (u8, f64, bool, f64) {
+                let (i, j) = (p.i as usize, p.j as usize);
+                let (xi, xj) = (&g.position[i], &g.position[j]);
+                let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+                let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
+                if dd >= p.r_sum * p.r_sum || dd == 0.0 {
+                    *o = PairOut::default();
+                    *tj = [0.0; 3];
+                    if path && (ns.now >= 0.0 || ns.last >= 0.0) {
+                        *ns = NormalState { last: if shift { ns.now } else { ns.last }, now: NOT_STEPPED, slope: 0.0 };
                     }
+                    let ev = if p.in_contact { 3 } else { 0 };
+                    p.in_contact = false;
+                    return (ev, 0.0, false, f64::INFINITY);
                 }
-            };
-            if implicit {
-                // normal forces only: the friction is the sweep's (no moment about the centres)
-                let (vi, vj) = (&v_pred[i], &v_pred[j]);
-                let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
-                // "path": the dissipation is the sweep's impulse, the force is conservative
-                let f_n = normal_force_with(law, k, overlap, if path { 0.0 } else { vn });
-                if path {
-                    let k_n = g.inv_mass[i] + g.inv_mass[j];
-                    *ns = normal_state(law.dissipation, k.k_hertz(law), overlap, ns, shift, vn, f_n, k_n, dt_state);
+                let d = dd.sqrt();
+                let overlap = p.r_sum - d;
+                let new_contact = |p: &mut PairEntry, vn: f64| {
+                    if p.in_contact {
+                        0
+                    } else {
+                        p.in_contact = true;
+                        if vn < v_stick {
+                            1
+                        } else {
+                            2
+                        }
+                    }
+                };
+                if implicit {
+                    // normal forces only: the friction is the sweep's (no moment about the centres)
+                    let (vi, vj) = (&v_pred[i], &v_pred[j]);
+                    let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
+                    // "path": the dissipation is the sweep's impulse, the force is conservative
+                    let f_n = normal_force_with(law, k, overlap, if path { 0.0 } else { vn });
+                    if path {
+                        let k_n = g.inv_mass[i] + g.inv_mass[j];
+                        *ns = normal_state(law.dissipation, k.k_hertz(law), overlap, ns, shift, vn, f_n, k_n, dt_state);
+                    }
+                    let f = f_n / d;
+                    o.force_i = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
+                    let ev = new_contact(p, vn);
+                    let res = if ev > 0 { resolution(k, i, j, vn) } else { f64::INFINITY };
+                    return (ev, overlap / k.r_red, false, res);
                 }
-                let f = f_n / d;
-                o.force_i = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
+                let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
+                let v_rel = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
+                let c = contact_with(law, k, d_vec, d, overlap, v_rel, g.angular_velocity[i], g.angular_velocity[j]);
+                let vn = (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d;
                 let ev = new_contact(p, vn);
                 let res = if ev > 0 { resolution(k, i, j, vn) } else { f64::INFINITY };
-                return (ev, overlap / k.r_red, false, res);
-            }
-            let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
-            let v_rel = [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]];
-            let c = contact_with(law, k, d_vec, d, overlap, v_rel, g.angular_velocity[i], g.angular_velocity[j]);
-            let vn = (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d;
-            let ev = new_contact(p, vn);
-            let res = if ev > 0 { resolution(k, i, j, vn) } else { f64::INFINITY };
-            o.force_i = c.force_i;
-            o.torque_i = c.torque_i;
-            *tj = c.torque_j;
-            (ev, overlap / k.r_red, c.sliding_capped || c.twisting_capped || c.rolling_capped, res)
-        };
+                o.force_i = c.force_i;
+                o.torque_i = c.torque_i;
+                *tj = c.torque_j;
+                (ev, overlap / k.r_red, c.sliding_capped || c.twisting_capped || c.rolling_capped, res)
+            };
         // a contact made or broken on a clump's grain dissolves the clump at the step's end
         let (clump_of, wake) = (&self.clump_of, &self.clump_wake);
         // (or one that two more steps at the pair's relative speed would make)
@@ -1200,7 +1203,9 @@ impl Dem {
         let normal = &self.normal;
         let relax = |k: u32| -> u64 {
             let p = &pairs[k as usize];
-            if !p.in_contact && !(path && normal[k as usize].last >= 0.0) {
+            // (a pair just apart still takes the second half of its last step)
+            let due = path && normal[k as usize].last >= 0.0;
+            if !(p.in_contact || due) {
                 return 0;
             }
             let (i, j) = (p.i as usize, p.j as usize);

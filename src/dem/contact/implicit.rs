@@ -306,9 +306,9 @@ pub fn normal_state(a: f64, k_h: f64, overlap: f64, prev: &NormalState, shift: b
 /// pair that touches without having been stepped takes its whole first step
 /// late, at most what stops its approach.
 ///
-/// `u` = (v_i − v_j)·n̂ is the pair's normal approach speed now, `k_n` = 1/m_i
-/// + 1/m_j, `k_h` = (2/3) E/(1−ν²) √r_red. Returns the repulsive impulse J (on
-/// i: −J n̂, on j: +J n̂; u changes by −k_n J).
+/// `u` = (v_i − v_j)·n̂ is the pair's normal approach speed now, `k_n` =
+/// 1/m_i + 1/m_j, `k_h` = (2/3) E/(1−ν²) √r_red. Returns the repulsive impulse
+/// J (on i: −J n̂, on j: +J n̂; u changes by −k_n J).
 #[inline(always)]
 pub fn normal_damper(a: f64, k_h: f64, s: &NormalState, u: f64, k_n: f64, dt: f64) -> f64 {
     let c = 2.0 / 3.0 * k_h * a;
