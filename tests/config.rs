@@ -125,7 +125,7 @@ fn missing_config_or_scene_is_named() {
     let (code, err) = run_stage(&["--config", cfg.to_str().unwrap(), "--scene", "no-such-scene", "--run-dir", run.to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(err.contains("scenes/no-such-scene.toml"), "{err}");
-    assert!(err.contains("no scene `no-such-scene`: the scenes are: draconid96, small"), "{err}");
+    assert!(err.contains("no scene `no-such-scene`: the scenes are: breakup, draconid96, small"), "{err}");
     assert_empty(&run);
 }
 
