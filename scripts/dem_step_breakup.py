@@ -40,6 +40,7 @@ SCHEMES = {
                                      "coupling.dem_steps_per_transient_step=5000"],
     # the default scheme at the paper's step: what the step alone changes
     "fine (implicit, path, 1e-9 s)": ['coupling.mechanics="dem"', "dem.time_step_s=1e-9", "coupling.dem_steps_per_transient_step=5000"],
+    "half (implicit, path, 5e-9 s)": ['coupling.mechanics="dem"', "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
     # the default before the path dissipation (issue 14, fifth session)
     "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.time_step_s=5e-9",
                                                 "coupling.dem_steps_per_transient_step=1000"],
