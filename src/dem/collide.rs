@@ -117,7 +117,7 @@ pub fn collide(law: &ContactLaw, c: &Collision) -> Result<Outcome> {
     // velocity change of each grain by the last friction step (implicit)
     let mut fric = [[[0.0; 3]; 2]; 2];
     // the normal dissipation as an impulse from the path (`dem.normal_dissipation = "path"`)
-    let path = implicit && law.normal_dissipation == crate::config::NormalDissipation::Path;
+    let path = law.path_dissipation();
     let mut normal = NormalState::default();
     let k_h = k_pair.k_hertz(law);
     let k_n = 1.0 / m[0] + 1.0 / m[1];
