@@ -41,6 +41,14 @@ SCHEMES = {
     # the default scheme at the paper's step: what the step alone changes
     "fine (implicit, path, 1e-9 s)": ['coupling.mechanics="dem"', "dem.time_step_s=1e-9", "coupling.dem_steps_per_transient_step=5000"],
     "half (implicit, path, 5e-9 s)": ['coupling.mechanics="dem"', "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
+    # the paper's explicit dampers at 2e-9 s: is the deficit the step's or the implicit dampers'?
+    "explicit2 (explicit, 2e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=2e-9",
+                                     "coupling.dem_steps_per_transient_step=2500"],
+    # the default step with a symmetric Gauss–Seidel damper sweep (forward, then reverse)
+    "sgs (implicit, path, 2 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2"],
+    "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.time_step_s=2e-8",
+                                                        "coupling.dem_steps_per_transient_step=250"],
+    "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
     # the default before the path dissipation (issue 14, fifth session)
     "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.time_step_s=5e-9",
                                                 "coupling.dem_steps_per_transient_step=1000"],

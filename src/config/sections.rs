@@ -411,6 +411,12 @@ pub struct Dem {
     /// second order and stable at any step) or "predicted" (a force of the velocity
     /// predicted for the step's end; first order). docs/model.md.
     pub normal_dissipation: NormalDissipation,
+    /// Gauss–Seidel sweeps of the implicit dampers per step (–), alternately in the
+    /// sweep order and reversed; each after the first re-solves every pair against
+    /// the impulses of all others. 1 (default) is one forward sweep; 2 is a
+    /// symmetric Gauss–Seidel step, which removes the order dependence of one
+    /// sweep (docs/model.md, "The damper sweep: one pass or symmetric"). 1 to 8.
+    pub damper_sweeps: u32,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -454,6 +460,7 @@ impl Default for Dem {
             roll_twist_damping: RollTwistDamping::Consistent,
             friction_integration: FrictionIntegration::Implicit,
             normal_dissipation: NormalDissipation::Path,
+            damper_sweeps: 1,
         }
     }
 }

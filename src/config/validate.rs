@@ -226,6 +226,9 @@ impl Config {
         non_negative("dem.dissipation_s", d.dissipation_s)?;
         non_negative("dem.tangential_damping_kg_s", d.tangential_damping_kg_s)?;
         non_negative("dem.roll_twist_damping_factor", d.roll_twist_damping_factor)?;
+        if !(1..=8).contains(&d.damper_sweeps) {
+            return Err(Error::value("dem.damper_sweeps", d.damper_sweeps, "must be 1 to 8"));
+        }
 
         if let Some(t0) = self.thermal.initial_temperature_K {
             positive("thermal.initial_temperature_K", t0)?;

@@ -28,7 +28,7 @@ pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
 use super::contact::implicit::{
-    damper_impulses, normal_damper, normal_state, relax_dampers, Body, DamperFactors, NormalState, NOT_STEPPED,
+    damper_impulses, normal_damper, normal_state, Body, DamperFactors, Impulses, NormalState, NOT_STEPPED,
 };
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
@@ -303,6 +303,9 @@ pub struct Dem {
     /// Each pair's backward-Euler factors, for the step `damper_dt`.
     dampers: Vec<DamperFactors>,
     damper_dt: f64,
+    /// Each pair's damper impulses of the current sweep (`dem.damper_sweeps` > 1:
+    /// a later pass takes them back before it solves the pair again).
+    damper_imp: Vec<Impulses>,
     /// Velocity and angular-velocity change of each grain by the last friction sweep.
     fric_dv: Vec<V3>,
     fric_dw: Vec<V3>,
@@ -377,6 +380,21 @@ impl GrainPtr {
     fn at(self, i: usize) -> *mut V3 {
         // SAFETY: callers pass an index of the array this points into
         unsafe { self.0.add(i) }
+    }
+}
+
+/// A shared pointer into a per-pair array, written by the friction sweep at
+/// the pair it is solving (each pair is solved once per pass).
+#[derive(Clone, Copy)]
+struct PairPtr(*mut Impulses);
+unsafe impl Send for PairPtr {}
+unsafe impl Sync for PairPtr {}
+
+impl PairPtr {
+    /// The entry of pair `k`.
+    fn at(self, k: usize) -> *mut Impulses {
+        // SAFETY: callers pass an index of the array this points into
+        unsafe { self.0.add(k) }
     }
 }
 
@@ -496,6 +514,7 @@ impl Dem {
             parallel: true,
             dampers: vec![],
             damper_dt: 0.0,
+            damper_imp: vec![],
             block_order: vec![],
             block_start: vec![0],
             colour_order: vec![],
@@ -1100,7 +1119,9 @@ impl Dem {
         let t_sweep = std::time::Instant::now();
         self.timers.drift_s += (t_sweep - t_start).as_secs_f64();
         // 2. the dampers (a clump takes its grains' impulses)
-        self.friction_sweep(dt);
+        for pass in 0..self.law.damper_sweeps {
+            self.friction_sweep(dt, pass);
+        }
         self.clump_impulses();
         let t_drift = std::time::Instant::now();
         self.timers.friction_s += (t_drift - t_sweep).as_secs_f64();
@@ -1167,8 +1188,13 @@ impl Dem {
 
     /// The sliding, twisting and rolling dampers of every touching pair over
     /// `dt`, colour class by colour class (module docs); counts the contacts
-    /// with a damper at its cap.
-    fn friction_sweep(&mut self, dt: f64) {
+    /// with a damper at its cap. Pass 0 also gives the normal dissipation's
+    /// impulses; a later pass (`dem.damper_sweeps` > 1) goes in the reverse
+    /// order when odd and re-solves each pair against the others' impulses: it
+    /// takes back the pair's impulses of the pass before and solves it again
+    /// (one symmetric Gauss–Seidel step of the coupled backward-Euler system for
+    /// two passes; an isolated pair is a fixed point).
+    fn friction_sweep(&mut self, dt: f64, pass: u32) {
         if self.damper_dt != dt || self.dampers.len() != self.pairs.len() {
             let (g, law) = (&self.grains, &self.law);
             self.dampers = self
@@ -1190,6 +1216,10 @@ impl Dem {
             self.damper_dt = dt;
         }
         let law = &self.law;
+        let (store, reverse) = (law.damper_sweeps > 1, pass % 2 == 1);
+        if store && self.damper_imp.len() != self.pairs.len() {
+            self.damper_imp = vec![Impulses::default(); self.pairs.len()];
+        }
         let (pairs, consts, dampers) = (&self.pairs, &self.consts, &self.dampers);
         let g = &mut self.grains;
         let (x, im, ii) = (&g.position, &g.inv_mass, &g.inv_inertia);
@@ -1198,10 +1228,17 @@ impl Dem {
         // the impulse into `clump_dp`/`clump_dl` for its clump
         let (clump_of, clumped) = (&self.clump_of, !self.clumps.is_empty());
         let (pdp, pdl) = (GrainPtr(self.clump_dp.as_mut_ptr()), GrainPtr(self.clump_dl.as_mut_ptr()));
+        let pimp = PairPtr(self.damper_imp.as_mut_ptr());
         let yielded = &self.pair_yielded;
-        let path = law.path_dissipation();
+        let path = law.path_dissipation() && pass == 0;
         let normal = &self.normal;
         let relax = |k: u32| -> u64 {
+            // SAFETY: each pair is solved once per pass, by one task
+            let slot = if store { Some(unsafe { &mut *pimp.at(k as usize) }) } else { None };
+            let before = match slot {
+                Some(ref s) if pass > 0 => **s,
+                _ => Impulses::default(),
+            };
             let p = &pairs[k as usize];
             // (a pair just apart still takes the second half of its last step)
             let due = path && normal[k as usize].last >= 0.0;
@@ -1222,6 +1259,7 @@ impl Dem {
             let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
             let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
             let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
+            let on_clump = clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP);
             if path {
                 // the normal dissipation of Eq. 25, as the impulse of the path
                 let inv_d = 1.0 / d;
@@ -1232,7 +1270,7 @@ impl Dem {
                     bi.v[c] -= jn * n[c] * im[i];
                     bj.v[c] += jn * n[c] * im[j];
                 }
-                if clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP) {
+                if on_clump {
                     // SAFETY: as for the velocities (the same grains, the same exclusivity)
                     let (dpi, dpj) = unsafe { (&mut *pdp.at(i), &mut *pdp.at(j)) };
                     for c in 0..3 {
@@ -1249,52 +1287,88 @@ impl Dem {
                     return 0;
                 }
             }
-            let y = if clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP) {
-                let (y, imp) = damper_impulses(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &bi, &bj);
-                imp.apply(&mut bi, &mut bj);
+            // a clump's grain gives its impulses (those taken back with a minus) to its clump
+            let to_clump = |imp: &Impulses, sign: f64| {
                 // SAFETY: as for the velocities (the same grains, the same exclusivity)
                 let (dpi, dli, dpj, dlj) = unsafe { (&mut *pdp.at(i), &mut *pdl.at(i), &mut *pdp.at(j), &mut *pdl.at(j)) };
                 if clump_of[i] != NO_CLUMP {
                     for c in 0..3 {
-                        dpi[c] += imp.linear[c];
-                        dli[c] += imp.angular_i[c];
+                        dpi[c] += sign * imp.linear[c];
+                        dli[c] += sign * imp.angular_i[c];
                     }
                 }
                 if clump_of[j] != NO_CLUMP {
                     for c in 0..3 {
-                        dpj[c] -= imp.linear[c];
-                        dlj[c] += imp.angular_j[c];
+                        dpj[c] -= sign * imp.linear[c];
+                        dlj[c] += sign * imp.angular_j[c];
                     }
                 }
-                y
-            } else {
-                relax_dampers(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &mut bi, &mut bj)
             };
+            if pass > 0 {
+                // the pair's impulses of the pass before, taken back
+                let back = Impulses {
+                    linear: before.linear.map(|c| -c),
+                    angular_i: before.angular_i.map(|c| -c),
+                    angular_j: before.angular_j.map(|c| -c),
+                };
+                back.apply(&mut bi, &mut bj);
+                if on_clump {
+                    to_clump(&before, -1.0);
+                }
+            }
+            let (y, imp) = damper_impulses(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &bi, &bj);
+            imp.apply(&mut bi, &mut bj);
+            if on_clump {
+                to_clump(&imp, 1.0);
+            }
+            if let Some(s) = slot {
+                *s = imp;
+            }
             (*vi, *wi, *vj, *wj) = (bi.v, bi.w, bj.v, bj.w);
             if y.any() && !yielded.is_empty() {
                 yielded[k as usize].store(true, std::sync::atomic::Ordering::Relaxed);
             }
             y.any() as u64
         };
+        // (pass 0 of several: a pair that returns early has no impulses to take back later)
+        if store && pass == 0 {
+            self.damper_imp.iter_mut().for_each(|s| *s = Impulses::default());
+        }
         let blocks = self.block_start.len() - 1;
         let block = |b: usize| {
-            self.block_order[self.block_start[b] as usize..self.block_start[b + 1] as usize].iter().map(|&k| relax(k)).sum::<u64>()
-        };
-        let mut yielding = if self.parallel && blocks > 1 {
-            (0..blocks).into_par_iter().map(block).sum::<u64>()
-        } else {
-            (0..blocks).map(block).sum::<u64>()
-        };
-        for c in 0..self.colour_start.len() - 1 {
-            let class = &self.colour_order[self.colour_start[c] as usize..self.colour_start[c + 1] as usize];
-            // the spill class (pairs without a free colour) may share grains: serial
-            yielding += if self.parallel && c < MAX_COLOURS && class.len() >= 2 * SWEEP_CHUNK {
-                class.par_iter().with_min_len(SWEEP_CHUNK).map(|&k| relax(k)).sum::<u64>()
+            let order = self.block_order[self.block_start[b] as usize..self.block_start[b + 1] as usize].iter();
+            if reverse {
+                order.rev().map(|&k| relax(k)).sum::<u64>()
             } else {
-                class.iter().map(|&k| relax(k)).sum::<u64>()
-            };
-        }
-        self.counters.yielding_contacts = yielding;
+                order.map(|&k| relax(k)).sum::<u64>()
+            }
+        };
+        let sweep_blocks = || {
+            if self.parallel && blocks > 1 {
+                (0..blocks).into_par_iter().map(block).sum::<u64>()
+            } else {
+                (0..blocks).map(block).sum::<u64>()
+            }
+        };
+        let sweep_classes = || {
+            let classes = self.colour_start.len() - 1;
+            let mut yielding = 0;
+            for n in 0..classes {
+                let c = if reverse { classes - 1 - n } else { n };
+                let class = &self.colour_order[self.colour_start[c] as usize..self.colour_start[c + 1] as usize];
+                // the spill class (pairs without a free colour) may share grains: serial
+                yielding += if self.parallel && c < MAX_COLOURS && class.len() >= 2 * SWEEP_CHUNK {
+                    class.par_iter().with_min_len(SWEEP_CHUNK).map(|&k| relax(k)).sum::<u64>()
+                } else if reverse {
+                    class.iter().rev().map(|&k| relax(k)).sum::<u64>()
+                } else {
+                    class.iter().map(|&k| relax(k)).sum::<u64>()
+                };
+            }
+            yielding
+        };
+        // the reverse pass undoes the forward order exactly: classes last to first, then the blocks
+        self.counters.yielding_contacts = if reverse { sweep_classes() + sweep_blocks() } else { sweep_blocks() + sweep_classes() };
     }
 
     /// Velocity Verlet with the forces of the half-step velocities.

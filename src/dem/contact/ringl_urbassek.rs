@@ -38,6 +38,8 @@ pub struct ContactLaw {
     /// How the normal dissipation is stepped with implicit friction
     /// (`dem.normal_dissipation`).
     pub normal_dissipation: crate::config::NormalDissipation,
+    /// Gauss–Seidel sweeps of the implicit dampers per step (`dem.damper_sweeps`).
+    pub damper_sweeps: u32,
 }
 
 impl ContactLaw {
@@ -54,6 +56,7 @@ impl ContactLaw {
             critical_rolling_displacement: m.critical_rolling_displacement_m,
             friction_integration: cfg.dem.friction_integration,
             normal_dissipation: cfg.dem.normal_dissipation,
+            damper_sweeps: cfg.dem.damper_sweeps,
         }
     }
 
