@@ -46,6 +46,7 @@ SCHEMES = {
                                      "coupling.dem_steps_per_transient_step=2500"],
     # the default step with a symmetric Gauss–Seidel damper sweep (forward, then reverse)
     "sgs (implicit, path, 2 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2"],
+    "sgs4 (implicit, path, 4 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4"],
     "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.time_step_s=2e-8",
                                                         "coupling.dem_steps_per_transient_step=250"],
     "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],

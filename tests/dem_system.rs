@@ -7,6 +7,7 @@ use dustball::dem::contact::ringl_urbassek::ContactLaw;
 use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
 use dustball::dem::system::{Dem, Grains};
 use dustball::geometry::spheres::{components, contacts};
+use dustball::geometry::vec3::norm;
 use rand::{RngExt, SeedableRng};
 
 const R: f64 = 25e-6;
@@ -29,8 +30,19 @@ fn small_aggregate(mass: f64, seed: u64) -> Grains {
     Grains::new(a.position, a.radius, 3000.0)
 }
 
+/// The default law with `n` damper sweeps per step (`dem.damper_sweeps`).
+fn with_sweeps(n: u32) -> ContactLaw {
+    ContactLaw { damper_sweeps: n, ..law() }
+}
+
 #[test]
 fn isolated_cluster_conserves_momentum_and_angular_momentum() {
+    for l in [law(), with_sweeps(2)] {
+        isolated_cluster_conserves_momentum_and_angular_momentum_with(l);
+    }
+}
+
+fn isolated_cluster_conserves_momentum_and_angular_momentum_with(law: ContactLaw) {
     let mut g = small_aggregate(1e-7, 3);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     for i in 0..g.len() {
@@ -42,7 +54,7 @@ fn isolated_cluster_conserves_momentum_and_angular_momentum() {
     let (p0, l0) = (g.momentum(), g.angular_momentum());
     let scale_p: f64 = (0..g.len()).map(|i| g.mass[i] * 0.05).sum();
     let scale_l: f64 = scale_p * 1e-3;
-    let mut dem = Dem::new(law(), g, 1e-9, 0.17);
+    let mut dem = Dem::new(law, g, 1e-9, 0.17);
     dem.run(3000).unwrap();
     let (p1, l1) = (dem.grains.momentum(), dem.grains.angular_momentum());
     for k in 0..3 {
@@ -54,12 +66,18 @@ fn isolated_cluster_conserves_momentum_and_angular_momentum() {
 
 #[test]
 fn the_parallel_force_loop_gives_the_serial_result() {
+    for l in [law(), with_sweeps(2)] {
+        the_parallel_force_loop_gives_the_serial_result_with(l);
+    }
+}
+
+fn the_parallel_force_loop_gives_the_serial_result_with(law: ContactLaw) {
     let mut g = small_aggregate(1.35e-6, 1); // ~3600 grains, > 1024 pairs per chunk
     for f in g.external_force.iter_mut() {
         *f = [3e-7, 1e-8, 0.0];
     }
-    let mut a = Dem::new(law(), g.clone(), 1e-9, 0.17);
-    let mut b = Dem::new(law(), g, 1e-9, 0.17);
+    let mut a = Dem::new(law, g.clone(), 1e-9, 0.17);
+    let mut b = Dem::new(law, g, 1e-9, 0.17);
     a.set_parallel(false);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     a.run(300).unwrap();
@@ -104,6 +122,59 @@ fn morton_order_changes_positions_by_at_most(law: ContactLaw, tolerance: f64) {
             assert!(diff <= tolerance * moved + 1e-18, "grain {i}: {diff:e} of a displacement {moved:e}");
         }
     }
+}
+
+#[test]
+fn a_second_damper_sweep_leaves_an_isolated_pair_as_one_sweep_does() {
+    // one pair: its own backward-Euler solve is the coupled one, so the reverse
+    // pass (take back, solve again) is a fixed point: the steady creep stays F/η
+    let l = law();
+    let rr = reduced_radius(R, R);
+    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
+    let mut g = bonded_pair();
+    g.external_force[0] = [0.0, 0.5 * l.sliding_cap(rr, eq), 0.0];
+    g.external_torque[0] = [0.0, 0.0, 0.3 * l.rolling_cap(rr)];
+    let mut a = Dem::new(with_sweeps(1), g.clone(), 1e-8, 0.17);
+    let mut b = Dem::new(with_sweeps(2), g, 1e-8, 0.17);
+    a.run(1000).unwrap();
+    b.run(1000).unwrap();
+    let scale_v = norm(a.grains.velocity[0]);
+    let scale_w = norm(a.grains.angular_velocity[0]);
+    assert!(scale_v > 0.0 && scale_w > 0.0);
+    for k in 0..3 {
+        let (dv, dw) = (b.grains.velocity[0][k] - a.grains.velocity[0][k], b.grains.angular_velocity[0][k] - a.grains.angular_velocity[0][k]);
+        assert!(dv.abs() < 1e-9 * scale_v, "velocity {k}: {dv:e} of {scale_v:e}");
+        assert!(dw.abs() < 1e-9 * scale_w, "angular velocity {k}: {dw:e} of {scale_w:e}");
+    }
+    assert_eq!(a.counters, b.counters);
+}
+
+#[test]
+fn symmetric_damper_sweeps_approach_the_coupled_backward_euler_step() {
+    // A loaded cluster at the default step: one forward sweep solves each pair
+    // against the impulses of the pairs before it only (its result depends on
+    // the order); repeated sweeps converge to the coupled backward-Euler step,
+    // which does not. Measured after 20 steps: two sweeps 0.63 and six 0.056 of
+    // one sweep's distance to eight (docs/validation.md).
+    let mut g = small_aggregate(1e-7, 3);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for f in g.external_force.iter_mut() {
+        *f = [0, 1, 2].map(|_| 2e-7 * (rng.random::<f64>() - 0.5));
+    }
+    let after = |n: u32| {
+        let mut dem = Dem::new(with_sweeps(n), g.clone(), 1e-8, 0.17);
+        dem.run(20).unwrap();
+        dem.grains
+    };
+    let (one, two, six, eight) = (after(1), after(2), after(6), after(8));
+    let dist = |a: &Grains, b: &Grains| -> f64 {
+        (0..a.len()).map(|i| (0..3).map(|k| (a.velocity[i][k] - b.velocity[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt()
+    };
+    let (e1, e2, e6) = (dist(&one, &eight), dist(&two, &eight), dist(&six, &eight));
+    println!("velocity distance to 8 sweeps: 1 sweep {e1:e}, 2 sweeps {e2:e}, 6 sweeps {e6:e}");
+    assert!(e1 > 0.0);
+    assert!(e6 < 0.2 * e1, "the sweeps do not converge: {e6:e} against {e1:e}");
+    assert!(e2 < 0.75 * e1, "two sweeps {e2:e}, one {e1:e}");
 }
 
 /// Grain 0 bonded to a fixed grain 1 along x; locks chosen per test.
@@ -345,4 +416,37 @@ fn retain_keeps_the_flagged_grains_in_order_in_every_column() {
     let mut r = g.clone();
     r.retain(&keep);
     assert_eq!(r, g.permuted(&idx));
+}
+
+#[test]
+#[ignore]
+fn probe_sweep_numbers() {
+    let mut g = small_aggregate(1e-7, 3);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for f in g.external_force.iter_mut() {
+        *f = [0, 1, 2].map(|_| 2e-7 * (rng.random::<f64>() - 0.5));
+    }
+    let dist = |a: &Grains, b: &Grains| -> f64 {
+        (0..a.len()).map(|i| (0..3).map(|k| (a.velocity[i][k] - b.velocity[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt()
+    };
+    for steps in [1u64, 5, 20, 100] {
+        let after = |n: u32| {
+            let mut dem = Dem::new(with_sweeps(n), g.clone(), 1e-8, 0.17);
+            dem.run(steps).unwrap();
+            dem.grains
+        };
+        let r = after(8);
+        println!("steps {steps}: {:?}", [1, 2, 3, 4, 6].map(|n| dist(&after(n), &r)));
+    }
+    let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
+    let order = dustball::dem::system::spatial_order(&g.position, 2.0 * r_max);
+    for n in [1, 2, 4, 8] {
+        let mut a = Dem::new(with_sweeps(n), g.clone(), 1e-8, 0.17);
+        let mut b = Dem::new(with_sweeps(n), g.permuted(&order), 1e-8, 0.17);
+        a.run(500).unwrap();
+        b.run(500).unwrap();
+        let moved: f64 = (0..g.len()).map(|i| (0..3).map(|k| (a.grains.position[i][k] - g.position[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt();
+        let diff: f64 = order.iter().enumerate().map(|(k, &i)| (0..3).map(|d| (a.grains.position[i][d] - b.grains.position[k][d]).powi(2)).sum::<f64>()).sum::<f64>().sqrt();
+        println!("sweeps {n}: order dependence {:e} of {moved:e}", diff / moved);
+    }
 }
