@@ -419,34 +419,30 @@ fn retain_keeps_the_flagged_grains_in_order_in_every_column() {
 }
 
 #[test]
-#[ignore]
-fn probe_sweep_numbers() {
+fn more_damper_sweeps_make_the_step_less_dependent_on_the_pair_order() {
+    // the same loaded cluster stored in two orders (so swept in two orders): one
+    // forward sweep moves the grains by 9.0e-3 of their displacement apart over
+    // 500 steps at 1e-8 s; 2, 4 and 8 sweeps by 6.5e-3, 2.7e-3, 7.9e-4 (measured)
     let mut g = small_aggregate(1e-7, 3);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     for f in g.external_force.iter_mut() {
         *f = [0, 1, 2].map(|_| 2e-7 * (rng.random::<f64>() - 0.5));
     }
-    let dist = |a: &Grains, b: &Grains| -> f64 {
-        (0..a.len()).map(|i| (0..3).map(|k| (a.velocity[i][k] - b.velocity[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt()
-    };
-    for steps in [1u64, 5, 20, 100] {
-        let after = |n: u32| {
-            let mut dem = Dem::new(with_sweeps(n), g.clone(), 1e-8, 0.17);
-            dem.run(steps).unwrap();
-            dem.grains
-        };
-        let r = after(8);
-        println!("steps {steps}: {:?}", [1, 2, 3, 4, 6].map(|n| dist(&after(n), &r)));
-    }
     let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
     let order = dustball::dem::system::spatial_order(&g.position, 2.0 * r_max);
-    for n in [1, 2, 4, 8] {
+    let apart = |n: u32| {
         let mut a = Dem::new(with_sweeps(n), g.clone(), 1e-8, 0.17);
         let mut b = Dem::new(with_sweeps(n), g.permuted(&order), 1e-8, 0.17);
         a.run(500).unwrap();
         b.run(500).unwrap();
-        let moved: f64 = (0..g.len()).map(|i| (0..3).map(|k| (a.grains.position[i][k] - g.position[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt();
-        let diff: f64 = order.iter().enumerate().map(|(k, &i)| (0..3).map(|d| (a.grains.position[i][d] - b.grains.position[k][d]).powi(2)).sum::<f64>()).sum::<f64>().sqrt();
-        println!("sweeps {n}: order dependence {:e} of {moved:e}", diff / moved);
-    }
+        let sq = |x: f64| x * x;
+        let moved: f64 = (0..g.len()).map(|i| (0..3).map(|k| sq(a.grains.position[i][k] - g.position[i][k])).sum::<f64>()).sum::<f64>();
+        let diff: f64 =
+            order.iter().enumerate().map(|(k, &i)| (0..3).map(|d| sq(a.grains.position[i][d] - b.grains.position[k][d])).sum::<f64>()).sum();
+        (diff / moved).sqrt()
+    };
+    let (one, two, eight) = (apart(1), apart(2), apart(8));
+    println!("order dependence: 1 sweep {one:e}, 2 sweeps {two:e}, 8 sweeps {eight:e}");
+    assert!(one > 1e-3, "one sweep should depend on the order: {one:e}");
+    assert!(two < 0.85 * one && eight < 0.2 * one, "{one:e} {two:e} {eight:e}");
 }

@@ -278,11 +278,14 @@ pub struct Dem {
     /// Largest overlap / r_red of the last pair loop, with its pair.
     worst: (f64, u32, u32),
 
-    /// For each grain, its pairs (index, grain is the pair's i) in a fixed order.
-    /// Pairs are sorted by (i, j): grain i's pairs as the first grain are
-    /// `as_i_start[i]..as_i_start[i + 1]`; its pairs as the second grain are
-    /// listed in `as_j` from `as_j_start[i]`.
+    /// For each grain, its pairs (their indices) in (i, j) order, whatever the
+    /// order the pairs are stored in: grain i's pairs as the first grain are
+    /// listed in `as_i` from `as_i_start[i]` to `as_i_start[i + 1]`; its pairs
+    /// as the second grain in `as_j` from `as_j_start[i]`. With implicit
+    /// friction the pairs are stored in the order of the damper sweep (which
+    /// then reads them one after the other); explicit: in (i, j) order.
     as_i_start: Vec<u32>,
+    as_i: Vec<u32>,
     as_j: Vec<u32>,
     as_j_start: Vec<u32>,
     force: Vec<V3>,
@@ -505,6 +508,7 @@ impl Dem {
             worst: (0.0, 0, 0),
 
             as_i_start: vec![0; n + 1],
+            as_i: vec![],
             as_j: vec![],
             as_j_start: vec![0; n + 1],
             force: vec![[0.0; 3]; n],
@@ -556,7 +560,7 @@ impl Dem {
         d
     }
 
-    /// The contacts: (i, j, overlap δ, reduced radius), in pair order
+    /// The contacts: (i, j, overlap δ, reduced radius), in (i, j) order
     /// (the bonds inside rigid clumps among them).
     pub fn contacts(&self) -> Vec<(u32, u32, f64, f64)> {
         let g = &self.grains;
@@ -570,10 +574,8 @@ impl Dem {
                 (p.i, p.j, (p.r_sum - d).max(0.0), k.r_red)
             })
             .collect();
-        if !self.clumps.is_empty() {
-            c.extend(self.clump_bonds());
-            c.sort_by_key(|p| (p.0, p.1));
-        }
+        c.extend(self.clump_bonds());
+        c.sort_by_key(|p| (p.0, p.1));
         c
     }
 
@@ -661,7 +663,7 @@ impl Dem {
         }
         pairs.sort_by_key(|p| (p.i, p.j));
         normal.sort_by_key(|e| e.0);
-        let normal: Vec<NormalState> = normal.into_iter().map(|e| e.1).collect();
+        let mut normal: Vec<NormalState> = normal.into_iter().map(|e| e.1).collect();
         // a contact that was in the old list but is no longer a neighbour has separated
         let kept: std::collections::HashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
         let inside = |p: &PairEntry| clump_of[p.i as usize] != NO_CLUMP && clump_of[p.i as usize] == clump_of[p.j as usize];
@@ -686,9 +688,8 @@ impl Dem {
             fill[p.j as usize] += 1;
         }
         self.as_i_start = as_i_start;
-        self.as_j = as_j;
         self.as_j_start = as_j_start;
-        self.consts = pairs.iter().map(|p| PairConstants::new(g.radius[p.i as usize], g.radius[p.j as usize])).collect();
+        let mut as_i: Vec<u32> = (0..pairs.len() as u32).collect();
         if self.law.implicit_friction() {
             // Grains are stored in Morton order: most pairs lie inside one block of
             // CHUNK grains. Within a block the pairs go colour by colour, so that
@@ -698,12 +699,29 @@ impl Dem {
             let colour = edge_colours(n, &ij);
             let block = |g: u32| g as usize / CHUNK;
             let inner = |k: usize| (block(ij[k].0) == block(ij[k].1)).then(|| block(ij[k].0));
-            (self.block_order, self.block_start) = grouped_by_colour(&colour, n.div_ceil(CHUNK), &inner);
+            let (block_order, block_start) = grouped_by_colour(&colour, n.div_ceil(CHUNK), &inner);
             let classes = colour.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
             let cross = |k: usize| (block(ij[k].0) != block(ij[k].1)).then(|| colour[k] as usize);
-            (self.colour_order, self.colour_start) = grouped_by_colour(&colour, classes, &cross);
+            let (colour_order, colour_start) = grouped_by_colour(&colour, classes, &cross);
+            // the pairs stored in that order (every pair is in a block or a class)
+            let order: Vec<u32> = block_order.iter().chain(&colour_order).copied().collect();
+            assert_eq!(order.len(), pairs.len());
+            for (new, &old) in order.iter().enumerate() {
+                as_i[old as usize] = new as u32;
+            }
+            for k in as_j.iter_mut() {
+                *k = as_i[*k as usize];
+            }
+            pairs = order.iter().map(|&k| pairs[k as usize]).collect();
+            normal = order.iter().map(|&k| normal[k as usize]).collect();
+            let blocked = block_order.len() as u32;
+            (self.block_order, self.block_start) = ((0..blocked).collect(), block_start);
+            (self.colour_order, self.colour_start) = ((blocked..pairs.len() as u32).collect(), colour_start);
             self.damper_dt = 0.0; // factors for the new list at the next sweep
         }
+        self.as_i = as_i;
+        self.as_j = as_j;
+        self.consts = pairs.iter().map(|p| PairConstants::new(g.radius[p.i as usize], g.radius[p.j as usize])).collect();
         if self.track_yield {
             let was: std::collections::HashSet<(u32, u32)> = self.yielded_pairs().into_iter().collect();
             self.pair_yielded = pairs.iter().map(|p| std::sync::atomic::AtomicBool::new(was.contains(&(p.i, p.j)))).collect();
@@ -899,14 +917,15 @@ impl Dem {
         let t1 = std::time::Instant::now();
         self.timers.pairs_s += (t1 - t0).as_secs_f64();
         // per grain, its pairs in a fixed order: the same sums whatever the thread count
-        let (out, out_tj, ai, aj, ajs) = (&self.out, &self.out_torque_j, &self.as_i_start, &self.as_j, &self.as_j_start);
+        let (out, out_tj, ais, ai, aj, ajs) = (&self.out, &self.out_torque_j, &self.as_i_start, &self.as_i, &self.as_j, &self.as_j_start);
         let (fdv, fdw) = (&self.fric_dv, &self.fric_dw);
         let g = &mut self.grains;
         let (fe, te, im, ii) = (&g.external_force, &g.external_torque, &g.inv_mass, &g.inv_inertia);
         let sum = |i: usize, f: &mut V3, t: &mut V3, v: &mut V3, w: &mut V3| {
             *f = fe[i];
             *t = te[i];
-            for o in &out[ai[i] as usize..ai[i + 1] as usize] {
+            for &k in &ai[ais[i] as usize..ais[i + 1] as usize] {
+                let o = &out[k as usize];
                 for d in 0..3 {
                     f[d] += o.force_i[d];
                 }
@@ -1234,10 +1253,12 @@ impl Dem {
         let normal = &self.normal;
         let relax = |k: u32| -> u64 {
             // SAFETY: each pair is solved once per pass, by one task
-            let slot = if store { Some(unsafe { &mut *pimp.at(k as usize) }) } else { None };
-            let before = match slot {
-                Some(ref s) if pass > 0 => **s,
-                _ => Impulses::default(),
+            let mut slot = if store { Some(unsafe { &mut *pimp.at(k as usize) }) } else { None };
+            let before = match slot.as_deref_mut() {
+                Some(s) if pass > 0 => *s,
+                // (pass 0: a pair that returns early has no impulses to take back later)
+                Some(s) => std::mem::take(s),
+                None => Impulses::default(),
             };
             let p = &pairs[k as usize];
             // (a pair just apart still takes the second half of its last step)
@@ -1330,10 +1351,6 @@ impl Dem {
             }
             y.any() as u64
         };
-        // (pass 0 of several: a pair that returns early has no impulses to take back later)
-        if store && pass == 0 {
-            self.damper_imp.iter_mut().for_each(|s| *s = Impulses::default());
-        }
         let blocks = self.block_start.len() - 1;
         let block = |b: usize| {
             let order = self.block_order[self.block_start[b] as usize..self.block_start[b + 1] as usize].iter();

@@ -23,9 +23,12 @@ pub const CAP_FRACTION: f64 = 0.5;
 
 impl Dem {
     /// The pairs (i, j) whose dampers reached a cap in a sweep since the last
-    /// [`Dem::clear_yielded`] (with `track_yield`).
+    /// [`Dem::clear_yielded`] (with `track_yield`), in (i, j) order.
     pub fn yielded_pairs(&self) -> Vec<(u32, u32)> {
-        self.pairs.iter().zip(&self.pair_yielded).filter(|(_, y)| y.load(Ordering::Relaxed)).map(|(p, _)| (p.i, p.j)).collect()
+        let mut y: Vec<(u32, u32)> =
+            self.pairs.iter().zip(&self.pair_yielded).filter(|(_, y)| y.load(Ordering::Relaxed)).map(|(p, _)| (p.i, p.j)).collect();
+        y.sort_unstable();
+        y
     }
 
     /// Forgets which pairs yielded; starts tracking it.
@@ -76,9 +79,11 @@ impl Dem {
         let body = RigidBody::from_grains(&sub);
         let set: HashSet<u32> = m.iter().map(|&i| i as u32).collect();
         let within = |p: &PairEntry| p.in_contact && set.contains(&p.i) && set.contains(&p.j);
-        let bonds: Vec<(u32, u32)> = self.pairs.iter().filter(|p| within(p)).map(|p| (p.i, p.j)).collect();
-        let overlaps =
-            self.pairs.iter().enumerate().filter(|(_, p)| within(p)).map(|(k, _)| (self.consts[k].r_red, self.overlap(k).max(0.0)));
+        // (in (i, j) order, whatever the order the pairs are stored in)
+        let mut inner: Vec<usize> = (0..self.pairs.len()).filter(|&k| within(&self.pairs[k])).collect();
+        inner.sort_unstable_by_key(|&k| (self.pairs[k].i, self.pairs[k].j));
+        let bonds: Vec<(u32, u32)> = inner.iter().map(|&k| (self.pairs[k].i, self.pairs[k].j)).collect();
+        let overlaps = inner.iter().map(|&k| (self.consts[k].r_red, self.overlap(k).max(0.0)));
         let r_max = sub.radius.iter().cloned().fold(0.0, f64::max);
         let weakest = Weakest::of(&self.law, overlaps, r_max);
         let g = &mut self.grains;
