@@ -142,7 +142,8 @@ fn a_second_damper_sweep_leaves_an_isolated_pair_as_one_sweep_does() {
     let scale_w = norm(a.grains.angular_velocity[0]);
     assert!(scale_v > 0.0 && scale_w > 0.0);
     for k in 0..3 {
-        let (dv, dw) = (b.grains.velocity[0][k] - a.grains.velocity[0][k], b.grains.angular_velocity[0][k] - a.grains.angular_velocity[0][k]);
+        let (dv, dw) =
+            (b.grains.velocity[0][k] - a.grains.velocity[0][k], b.grains.angular_velocity[0][k] - a.grains.angular_velocity[0][k]);
         assert!(dv.abs() < 1e-9 * scale_v, "velocity {k}: {dv:e} of {scale_v:e}");
         assert!(dw.abs() < 1e-9 * scale_w, "angular velocity {k}: {dw:e} of {scale_w:e}");
     }
@@ -437,8 +438,11 @@ fn more_damper_sweeps_make_the_step_less_dependent_on_the_pair_order() {
         b.run(500).unwrap();
         let sq = |x: f64| x * x;
         let moved: f64 = (0..g.len()).map(|i| (0..3).map(|k| sq(a.grains.position[i][k] - g.position[i][k])).sum::<f64>()).sum::<f64>();
-        let diff: f64 =
-            order.iter().enumerate().map(|(k, &i)| (0..3).map(|d| sq(a.grains.position[i][d] - b.grains.position[k][d])).sum::<f64>()).sum();
+        let diff: f64 = order
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| (0..3).map(|d| sq(a.grains.position[i][d] - b.grains.position[k][d])).sum::<f64>())
+            .sum();
         (diff / moved).sqrt()
     };
     let (one, two, eight) = (apart(1), apart(2), apart(8));

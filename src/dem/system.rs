@@ -27,9 +27,7 @@ mod clumps;
 pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
-use super::contact::implicit::{
-    damper_impulses, normal_damper, normal_state, Body, DamperFactors, Impulses, NormalState, NOT_STEPPED,
-};
+use super::contact::implicit::{damper_impulses, normal_damper, normal_state, Body, DamperFactors, Impulses, NormalState, NOT_STEPPED};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
@@ -386,6 +384,22 @@ impl GrainPtr {
     }
 }
 
+/// A shared pointer into a per-pair or per-grain array, for the passes whose
+/// tasks own disjoint sets of its entries (the sweep's blocks and colour
+/// classes).
+#[derive(Clone, Copy)]
+struct Shared<T>(*mut T);
+unsafe impl<T> Send for Shared<T> {}
+unsafe impl<T> Sync for Shared<T> {}
+
+impl<T> Shared<T> {
+    /// The entry `k` (a method, so that closures capture the wrapper).
+    fn at(self, k: usize) -> *mut T {
+        // SAFETY: callers pass an index of the array this points into
+        unsafe { self.0.add(k) }
+    }
+}
+
 /// A shared pointer into a per-pair array, written by the friction sweep at
 /// the pair it is solving (each pair is solved once per pass).
 #[derive(Clone, Copy)]
@@ -728,8 +742,10 @@ impl Dem {
         }
         self.pairs = pairs;
         self.normal = normal;
-        self.out = vec![PairOut::default(); self.pairs.len()];
-        self.out_torque_j = vec![[0.0; 3]; self.pairs.len()];
+        // (with implicit friction the pair loop adds its forces to the grains directly)
+        let buffered = if self.law.implicit_friction() { 0 } else { self.pairs.len() };
+        self.out = vec![PairOut::default(); buffered];
+        self.out_torque_j = vec![[0.0; 3]; buffered];
 
         self.at_rebuild = g.position.clone();
         self.counters.neighbour_rebuilds += 1;
@@ -867,7 +883,50 @@ impl Dem {
             ([x0 + y0, x1 + y1, x2 + y2, x3 + y3], w.0, w.1, r.0, r.1)
         };
         let none: Acc = ([0; 4], 0.0, usize::MAX, f64::INFINITY, usize::MAX);
-        let ([sub, sup, broken, capped], worst, worst_k, least_res, least_k) = if self.parallel {
+        let ([sub, sup, broken, capped], worst, worst_k, least_res, least_k) = if implicit {
+            // The pairs in the damper sweep's order, each adding its force to its two grains
+            // directly: the pairs of a block touch only that block's grains, those of a colour
+            // class no common grain, so the sums need no per-pair buffer and are added in the
+            // same order for any thread count.
+            self.force.copy_from_slice(&g.external_force);
+            let (pp, pn, pf) = (Shared(self.pairs.as_mut_ptr()), Shared(self.normal.as_mut_ptr()), Shared(self.force.as_mut_ptr()));
+            let consts = &self.consts;
+            let pair = |a: Acc, k: usize| -> Acc {
+                // SAFETY: pair k is evaluated once, by one task; its grains belong to no
+                // pair evaluated at the same time (the sweep's exclusivity, `friction_sweep`)
+                let (p, ns) = unsafe { (&mut *pp.at(k), &mut *pn.at(k)) };
+                let (mut o, mut tj) = (PairOut::default(), [0.0; 3]);
+                let (ev, rel, capped, res) = eval(p, &consts[k], &mut o, &mut tj, ns);
+                if rel > 0.0 {
+                    let (fi, fj) = unsafe { (&mut *pf.at(p.i as usize), &mut *pf.at(p.j as usize)) };
+                    for d in 0..3 {
+                        fi[d] += o.force_i[d];
+                        fj[d] -= o.force_i[d];
+                    }
+                }
+                tally(a, (ev, rel, capped, res, k))
+            };
+            let span = |from: u32, to: u32| (from as usize..to as usize).fold(none, pair);
+            let (bs, cs, blocked) = (&self.block_start, &self.colour_start, self.block_order.len() as u32);
+            let blocks = bs.len() - 1;
+            let mut a = if self.parallel && blocks > 1 {
+                (0..blocks).into_par_iter().map(|b| span(bs[b], bs[b + 1])).reduce(|| none, merge)
+            } else {
+                (0..blocks).map(|b| span(bs[b], bs[b + 1])).fold(none, merge)
+            };
+            for c in 0..cs.len() - 1 {
+                let (from, to) = (blocked + cs[c], blocked + cs[c + 1]);
+                a = merge(
+                    a,
+                    if self.parallel && c < MAX_COLOURS && (to - from) as usize >= 2 * SWEEP_CHUNK {
+                        (from as usize..to as usize).into_par_iter().with_min_len(SWEEP_CHUNK).fold(|| none, pair).reduce(|| none, merge)
+                    } else {
+                        span(from, to)
+                    },
+                );
+            }
+            a
+        } else if self.parallel {
             self.pairs
                 .par_iter_mut()
                 .zip(self.consts.par_iter())
@@ -916,33 +975,28 @@ impl Dem {
         self.counters.bonds -= broken.min(self.counters.bonds);
         let t1 = std::time::Instant::now();
         self.timers.pairs_s += (t1 - t0).as_secs_f64();
-        // per grain, its pairs in a fixed order: the same sums whatever the thread count
+        // per grain (explicit friction), its pairs in (i, j) order: the same sums whatever the thread count
         let (out, out_tj, ais, ai, aj, ajs) = (&self.out, &self.out_torque_j, &self.as_i_start, &self.as_i, &self.as_j, &self.as_j_start);
         let (fdv, fdw) = (&self.fric_dv, &self.fric_dw);
         let g = &mut self.grains;
         let (fe, te, im, ii) = (&g.external_force, &g.external_torque, &g.inv_mass, &g.inv_inertia);
         let sum = |i: usize, f: &mut V3, t: &mut V3, v: &mut V3, w: &mut V3| {
-            *f = fe[i];
             *t = te[i];
-            for &k in &ai[ais[i] as usize..ais[i + 1] as usize] {
-                let o = &out[k as usize];
-                for d in 0..3 {
-                    f[d] += o.force_i[d];
-                }
-                if !implicit {
+            if implicit {
+                // the force is summed already (the pair loop), the moments are the sweep's
+            } else {
+                *f = fe[i];
+                for &k in &ai[ais[i] as usize..ais[i + 1] as usize] {
+                    let o = &out[k as usize];
                     for d in 0..3 {
+                        f[d] += o.force_i[d];
                         t[d] += o.torque_i[d];
                     }
                 }
-            }
-            for &k in &aj[ajs[i] as usize..ajs[i + 1] as usize] {
-                let fo = &out[k as usize].force_i;
-                for d in 0..3 {
-                    f[d] -= fo[d];
-                }
-                if !implicit {
-                    let tq = &out_tj[k as usize];
+                for &k in &aj[ajs[i] as usize..ajs[i + 1] as usize] {
+                    let (fo, tq) = (&out[k as usize].force_i, &out_tj[k as usize]);
                     for d in 0..3 {
+                        f[d] -= fo[d];
                         t[d] += tq[d];
                     }
                 }
@@ -1385,7 +1439,13 @@ impl Dem {
             yielding
         };
         // the reverse pass undoes the forward order exactly: classes last to first, then the blocks
-        self.counters.yielding_contacts = if reverse { sweep_classes() + sweep_blocks() } else { sweep_blocks() + sweep_classes() };
+        self.counters.yielding_contacts = if reverse {
+            let classes = sweep_classes();
+            classes + sweep_blocks()
+        } else {
+            let blocks = sweep_blocks();
+            blocks + sweep_classes()
+        };
     }
 
     /// Velocity Verlet with the forces of the half-step velocities.
