@@ -69,11 +69,18 @@ fn spinning(k: usize, v: [f64; 3], w: f64) -> Grains {
 
 #[test]
 fn forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum() {
+    // one damper sweep, and two (the second pass takes back and re-solves the
+    // impulses a clump's grains gave their clump)
+    for l in [law(), ContactLaw { damper_sweeps: 2, ..law() }] {
+        forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum_with(l);
+    }
+}
+
+fn forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum_with(l: ContactLaw) {
     // a spinning 27-grain lattice with a grain bonded to one face, moving
     // against it: the clump takes the face's contact forces and dampers
     let mut g = spinning(3, [0.1, 0.0, 0.0], 100.0);
     let top = g.position[g.len() - 1];
-    let l = law();
     let d = 2.0 * R - equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(R, R));
     let mut x = g.position.clone();
     x.push([top[0] + d, top[1], top[2]]);
@@ -85,7 +92,7 @@ fn forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum() {
     let (p0, l0) = (momentum(&g), g.angular_momentum());
     let scale_p: f64 = g.mass.iter().sum::<f64>() * 0.1;
     let scale_l = scale_p * 3.0 * R;
-    let mut dem = Dem::new(law(), g, DT, 0.17);
+    let mut dem = Dem::new(l, g, DT, 0.17);
     let members: Vec<usize> = (0..27).collect();
     dem.form_clump(&members);
     assert_eq!(dem.clumps().len(), 1);
