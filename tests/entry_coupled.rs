@@ -294,6 +294,83 @@ fn the_heat_step_splitting_does_not_change_the_result() {
     }
 }
 
+/// Flow solutions re-used by orientation (`coupling.flow_reuse_angle_deg`):
+/// a rigid aggregate spun at 40 Hz about the flow axis (its axis of largest
+/// inertia turned onto it: a steady spin) turns through the
+/// rotation condition's 5° every 0.35 ms, yet the flow's direction in its
+/// body axes stays nearly put, so after its first solution nearly every solve
+/// is a re-use (the stored forces turned with the body). With the library off, each is a
+/// new solution. The heat taken in and the final spin agree within the
+/// noise of the solutions (20,000 molecules).
+#[test]
+fn a_body_spinning_about_the_flow_axis_reuses_its_solution() {
+    let go = |angle_deg: f64| {
+        let mut cfg = small_config(5e-8, 140e3);
+        cfg.coupling.mechanics = Mechanics::Rigid;
+        cfg.coupling.flow_reuse_angle_deg = angle_deg;
+        cfg.coupling.transient_step_s = 1e-4;
+        cfg.entry.min_height_m = 139.8e3;
+        let (id, x, r, m) = aggregate(&cfg);
+        let x = largest_inertia_along_x(&x, &m);
+        let setup = Setup::new(&cfg, r.iter().sum::<f64>() / r.len() as f64).unwrap();
+        let mut s = State::from_grains(&cfg, &id, &x, &r, &m);
+        let w = [2.0 * std::f64::consts::PI * 40.0, 0.0, 0.0];
+        let b = &mut s.grains.body;
+        for i in 0..b.len() {
+            let p = b.position[i];
+            b.velocity[i] = [w[1] * p[2] - w[2] * p[1], w[2] * p[0] - w[0] * p[2], w[0] * p[1] - w[1] * p[0]];
+            b.angular_velocity[i] = w;
+        }
+        coupled::run(&setup, &mut s, &mut |_| Ok(()), &mut |_| {}, &mut |_, _| Ok(())).unwrap();
+        s
+    };
+    let (off, on) = (go(0.0), go(2.5));
+    eprintln!(
+        "off: {} solutions; on: {} solutions, {} re-uses; heat {:.4e} / {:.4e} J; spin {:.2} / {:.2} Hz",
+        off.counts.flow_solutions,
+        on.counts.flow_solutions,
+        on.counts.flow_reuses,
+        off.budget.convective_J,
+        on.budget.convective_J,
+        off.record.history.last().unwrap().rotation_frequency_Hz,
+        on.record.history.last().unwrap().rotation_frequency_Hz
+    );
+    assert_eq!(off.counts.flow_reuses, 0);
+    assert!(off.counts.flow_solutions > 30, "the rotation condition solves often: {}", off.counts.flow_solutions);
+    // the aerodynamic torque tilts the spin a little: a few new solutions (5 of 39 measured)
+    assert!(5 * on.counts.flow_solutions <= off.counts.flow_solutions, "{} solutions", on.counts.flow_solutions);
+    assert!(on.counts.flow_reuses + on.counts.flow_solutions >= off.counts.flow_solutions - 2);
+    let dq = on.budget.convective_J / off.budget.convective_J - 1.0;
+    assert!(dq.abs() < 0.02, "heat in differs by {dq}");
+    let f = |s: &State| s.record.history.last().unwrap().rotation_frequency_Hz;
+    assert!((f(&on) / f(&off) - 1.0).abs() < 0.02, "spin {} against {}", f(&on), f(&off));
+}
+
+/// The points turned (about their centre of mass) so that their axis of
+/// largest inertia is +x.
+fn largest_inertia_along_x(x: &[[f64; 3]], m: &[f64]) -> Vec<[f64; 3]> {
+    let mt: f64 = m.iter().sum();
+    let c: [f64; 3] = [0, 1, 2].map(|k| x.iter().zip(m).map(|(p, mi)| mi * p[k]).sum::<f64>() / mt);
+    let mut i = nalgebra::Matrix3::<f64>::zeros();
+    for (p, mi) in x.iter().zip(m) {
+        let d = nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+        i += *mi * (nalgebra::Matrix3::identity() * d.norm_squared() - d * d.transpose());
+    }
+    let e = i.symmetric_eigen();
+    let k = e.eigenvalues.imax();
+    let a = e.eigenvectors.column(k).into_owned();
+    let b = a.cross(&nalgebra::Vector3::new(0.0, 0.0, 1.0)).normalize();
+    let c2 = a.cross(&b);
+    // rows: the new axes' components, so that a -> x
+    let rot = nalgebra::Matrix3::from_rows(&[a.transpose(), b.transpose(), c2.transpose()]);
+    x.iter()
+        .map(|p| {
+            let q = rot * nalgebra::Vector3::new(p[0] - c[0], p[1] - c[1], p[2] - c[2]);
+            [q[0] + c[0], q[1] + c[1], q[2] + c[2]]
+        })
+        .collect()
+}
+
 /// The stage binary Cargo built for this test run (never a stale one from an
 /// earlier build lying in target/).
 fn bin(name: &str) -> PathBuf {

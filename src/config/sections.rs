@@ -503,6 +503,18 @@ pub struct Coupling {
     /// Angle the followed fragment may turn through before a new flow solution (degrees). Default 5
     /// (docs/model.md: the displacement condition alone lets a small aggregate turn by 20°).
     pub rotation_angle_deg: f64,
+    /// A flow solve re-uses a stored solution of the same shape whose flow
+    /// direction in the body's axes is within this angle of the flow's now,
+    /// turned to it (degrees; 0: off). Default 2.5 (docs/model.md, "Flow
+    /// solutions re-used by orientation"; docs/benchmarks.md).
+    pub flow_reuse_angle_deg: f64,
+    /// Most solutions the library of one shape keeps (the oldest goes first);
+    /// each holds 32 bytes per grain. Default 128.
+    pub flow_reuse_max_solutions: usize,
+    /// Largest change of the shape, the rms residual of the best rigid fit of
+    /// the grains to the library's reference (and of any radius), for which
+    /// its solutions still apply (m). Default 5e-6.
+    pub flow_reuse_deformation_m: f64,
     /// "auto" (rigid body while a DEM probe finds no yielding and negligible creep, else DEM), "dem" or "rigid".
     pub mechanics: Mechanics,
     /// Transient step: heat step, rigid-body step and history row of the rigid phase (s). Default 1e-3.
@@ -564,6 +576,9 @@ impl Default for Coupling {
             speed_change: 0.05,
             temperature_change: 0.1,
             rotation_angle_deg: 5.0,
+            flow_reuse_angle_deg: 2.5,
+            flow_reuse_max_solutions: 128,
+            flow_reuse_deformation_m: 5e-6,
             mechanics: Mechanics::Auto,
             transient_step_s: 1e-3,
             dem_steps_per_transient_step: 500,

@@ -240,6 +240,8 @@ impl Config {
         positive("coupling.speed_change", c.speed_change)?;
         positive("coupling.temperature_change", c.temperature_change)?;
         positive("coupling.rotation_angle_deg", c.rotation_angle_deg)?;
+        within("coupling.flow_reuse_angle_deg", c.flow_reuse_angle_deg, 0.0, 90.0, false, false)?;
+        positive("coupling.flow_reuse_deformation_m", c.flow_reuse_deformation_m)?;
         positive("coupling.transient_step_s", c.transient_step_s)?;
         positive("coupling.rigid_creep_speed_m_s", c.rigid_creep_speed_m_s)?;
         positive("coupling.rigid_max_interval_s", c.rigid_max_interval_s)?;

@@ -8,6 +8,9 @@ pub type V3 = [f64; 3];
 /// Row-major 3×3 matrix.
 pub type M3 = [[f64; 3]; 3];
 
+/// The identity matrix.
+pub const IDENTITY: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
 /// m v.
 #[inline]
 pub fn mat_vec(m: &M3, v: V3) -> V3 {

@@ -66,6 +66,8 @@ pub struct HistoryRow {
     pub ballistic_grains: u32,
     pub flow_solutions: u32,
     pub flow_rescalings: u32,
+    /// Solves answered by a stored solution at a nearby orientation (`coupling.flow_reuse_angle_deg`).
+    pub flow_reuses: u32,
     pub view_factor_solutions: u32,
     pub wall: WallTimes,
 }
@@ -199,6 +201,7 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             ("ballistic_grains", u(&|r| r.ballistic_grains)),
             ("flow_solutions", u(&|r| r.flow_solutions)),
             ("flow_rescalings", u(&|r| r.flow_rescalings)),
+            ("flow_reuses", u(&|r| r.flow_reuses)),
             ("view_factor_solutions", u(&|r| r.view_factor_solutions)),
             ("wall_flow_s", f(&|r| r.wall.flow_s)),
             ("wall_view_factors_s", f(&|r| r.wall.view_factors_s)),
@@ -283,6 +286,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             ballistic_grains: opt_u("ballistic_grains", i),
             flow_solutions: sol[i],
             flow_rescalings: resc[i],
+            flow_reuses: opt_u("flow_reuses", i),
             view_factor_solutions: vfs[i],
             wall: WallTimes {
                 flow_s: wf[i],

@@ -123,6 +123,7 @@ pub const ENTRY_HISTORY: TableSchema = TableSchema {
         derived("ballistic_grains", DType::U32, "", "lone grains with no neighbour within reach, flown ballistic in this step (\"partial-rigid\")"),
         col("flow_solutions", DType::U32, "", "stationary flow solutions so far"),
         col("flow_rescalings", DType::U32, "", "rescalings of the last solution for density and speed so far"),
+        col("flow_reuses", DType::U32, "", "flow solves answered by a stored solution of the same shape at a nearby orientation so far"),
         col("view_factor_solutions", DType::U32, "", "view-factor computations so far"),
         col("wall_flow_s", DType::F64, "s", "wall time in the flow solver so far"),
         col("wall_view_factors_s", DType::F64, "s", "wall time in the view factors so far"),

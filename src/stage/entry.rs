@@ -104,6 +104,8 @@ pub struct CoupledSummary {
     pub rigid_steps: usize,
     pub flow_solutions: u64,
     pub flow_rescalings: u64,
+    /// Solves answered by a stored solution at a nearby orientation.
+    pub flow_reuses: u64,
     pub view_factor_solutions: u64,
     pub rigid_probes: u64,
     /// Creep speed the last rigid-body probe measured (m/s).
@@ -126,6 +128,9 @@ pub struct CoupledSummary {
     /// Heat budget of the aggregate: (content now − initial − net heat in) / (total heat in).
     pub heat_balance_error: f64,
     pub max_grain_heat_residual: f64,
+    /// Heat the grains took in from the gas and by radiation (net), over the run (J).
+    pub convective_heat_J: f64,
+    pub radiative_heat_J: f64,
     pub wall_time_s: f64,
     pub wall_flow_s: f64,
     pub wall_view_factors_s: f64,
@@ -260,6 +265,7 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         rigid_steps: s.record.history.iter().filter(|r| r.rigid).count(),
         flow_solutions: s.counts.flow_solutions,
         flow_rescalings: s.counts.rescalings,
+        flow_reuses: s.counts.flow_reuses,
         view_factor_solutions: s.counts.view_factor_solutions,
         rigid_probes: s.counts.probes,
         last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
@@ -283,6 +289,8 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         mass_balance_error: (b.initial_mass_kg - b.mass_handed_over_kg - b.mass_ablated_kg) / b.initial_mass_kg,
         heat_balance_error: heat_err,
         max_grain_heat_residual: b.max_heat_residual,
+        convective_heat_J: b.convective_J,
+        radiative_heat_J: b.radiative_J,
         wall_time_s: s.wall.total_s,
         wall_flow_s: s.wall.flow_s,
         wall_view_factors_s: s.wall.view_factors_s,

@@ -14,7 +14,7 @@ HISTORY = {
     "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
     "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "dem_grains": U32,
-    "rigid_clusters": U32, "ballistic_grains": U32, "flow_solutions": U32, "flow_rescalings": U32,
+    "rigid_clusters": U32, "ballistic_grains": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
     "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
     "wall_rigid_s": F64, "wall_heat_s": F64, "wall_loads_s": F64, "wall_bookkeeping_s": F64, "wall_output_s": F64, "wall_total_s": F64,
 }

@@ -31,6 +31,7 @@
 pub mod islands;
 pub mod measure;
 pub mod mechanics;
+pub mod orientation;
 pub mod state;
 pub mod timer;
 
@@ -103,6 +104,17 @@ impl Setup {
         let v = frame.velocity_m_s;
         let speed = norm(v);
         (h, FreeStream::from_air(&self.atmosphere.state(h), speed))
+    }
+
+    /// The settings of the flow library (`coupling.flow_reuse_*`).
+    fn reuse_settings(&self) -> orientation::ReuseSettings {
+        let c = &self.cfg.coupling;
+        orientation::ReuseSettings {
+            angle_rad: c.flow_reuse_angle_deg.to_radians(),
+            max_solutions: c.flow_reuse_max_solutions,
+            deformation_m: c.flow_reuse_deformation_m,
+            temperature_change: c.temperature_change,
+        }
     }
 
     /// Is a grain centre inside the flow domain (its front `front_extent_m`
@@ -326,6 +338,7 @@ fn record(
         ballistic_grains: pop.ballistic_grains,
         flow_solutions: state.counts.flow_solutions as u32,
         flow_rescalings: state.counts.rescalings as u32,
+        flow_reuses: state.counts.flow_reuses as u32,
         view_factor_solutions: state.counts.view_factor_solutions as u32,
         wall: state.wall,
     };
@@ -493,21 +506,37 @@ fn rebase(state: &mut State, labels: &[u32]) {
     }
 }
 
-/// The flow: solved for a new geometry or free-stream temperature, else the
-/// last solution rescaled. Returns whether it was solved.
+/// The flow: solved for a new geometry or free-stream temperature (or a
+/// stored solution of the same shape at a nearby orientation re-used), else
+/// the last solution rescaled. Returns whether it was solved or re-used.
 fn flow_solve_or_rescale(setup: &Setup, state: &mut State, fs: &FreeStream) -> Result<bool> {
     let g = &state.grains;
     let flow = &mut state.flow;
     let solve = flow.is_empty() || state.solve_pending;
     if solve {
-        let grid = SphereGrid::new(g.position(), &g.radius);
-        let sol = crate::flow::solve_with(&*setup.flow, &grid, &g.temperature, fs)?;
-        flow.force_N = sol.force_N;
-        flow.heat_W = sol.heat_W;
-        flow.solved_for = *fs;
+        let reuse = setup.reuse_settings();
+        let pose = if reuse.angle_rad > 0.0 { flow.library.pose(&reuse, &g.id, &g.radius, g.position(), g.mass()) } else { None };
+        let found = pose.as_ref().and_then(|p| flow.library.find(&reuse, p, fs));
+        if let Some(r) = found {
+            flow.force_N = r.force_N;
+            flow.heat_W = r.heat_W;
+            flow.solved_for = r.solved_for;
+            state.counts.flow_reuses += 1;
+        } else {
+            let grid = SphereGrid::new(g.position(), &g.radius);
+            let sol = crate::flow::solve_with(&*setup.flow, &grid, &g.temperature, fs)?;
+            flow.force_N = sol.force_N;
+            flow.heat_W = sol.heat_W;
+            flow.solved_for = *fs;
+            state.counts.flow_solutions += 1;
+            if reuse.angle_rad > 0.0 {
+                // a new shape has the identity pose against itself
+                let pose = pose.unwrap_or(orientation::Pose { rotation: crate::geometry::vec3::IDENTITY, direction: [1.0, 0.0, 0.0] });
+                flow.library.store(&reuse, &pose, &flow.force_N, &flow.heat_W, fs);
+            }
+        }
         flow.solved_positions = g.position().to_vec();
         flow.rotation_since_solution_rad = 0.0;
-        state.counts.flow_solutions += 1;
     } else {
         state.counts.rescalings += 1;
     }

@@ -59,6 +59,8 @@ pub struct Counts {
     pub yielding: u64,
     pub flow_solutions: u64,
     pub rescalings: u64,
+    /// Solves answered by a stored solution of the same shape at a nearby orientation.
+    pub flow_reuses: u64,
     pub view_factor_solutions: u64,
     pub probes: u64,
 }
@@ -133,6 +135,8 @@ pub struct FlowCache {
     pub solved_positions: Vec<V3>,
     /// Angle the followed fragment has turned through since the solve (rad).
     pub rotation_since_solution_rad: f64,
+    /// The solutions of the present shape by orientation (`coupling.flow_reuse_angle_deg`).
+    pub library: super::orientation::FlowLibrary,
 }
 
 impl FlowCache {
@@ -152,6 +156,8 @@ impl FlowCache {
         retain_by(&mut self.force_N, keep);
         retain_by(&mut self.heat_W, keep);
         retain_by(&mut self.solved_positions, keep);
+        // another shape: its stored solutions no longer apply
+        self.library.clear();
     }
 }
 
