@@ -371,6 +371,43 @@ fn largest_inertia_along_x(x: &[[f64; 3]], m: &[f64]) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// The view factors' rays per grain against the temperatures they give:
+/// 0.2 s of rigid flight near 118 km (the heat test's stretch: a ~135 K
+/// rise) with the same flow solution for all, view factors from 1e3, 1e4
+/// and 1e5 rays per grain (docs/benchmarks.md, "The ray engine: view
+/// factors"). The temperatures at 1e4 rays are within 0.2 % of the rise of
+/// those at 1e5 (draconid96's scene takes 1e4: ten times cheaper view
+/// factors, 2.4 times fewer non-zeros in each heat sweep).
+#[test]
+fn fewer_view_factor_rays_leave_the_temperatures() {
+    let temps = |rays: u64| {
+        let mut cfg = small_config(5e-8, 118e3);
+        cfg.coupling.mechanics = Mechanics::Rigid;
+        cfg.radiation.rays_per_grain = rays;
+        cfg.entry.min_height_m = 115.5e3;
+        cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for all
+        cfg.coupling.density_change = 10.0;
+        cfg.coupling.temperature_change = 10.0;
+        cfg.coupling.rotation_angle_deg = 1e9;
+        let s = run(&cfg);
+        let mut t: Vec<(u32, f64)> =
+            s.record.separated.grain_id.iter().cloned().zip(s.record.separated.temperature_K.iter().cloned()).collect();
+        t.sort_by_key(|p| p.0);
+        t
+    };
+    let (a, b, c) = (temps(1_000), temps(10_000), temps(100_000));
+    let t0 = 278.4;
+    let rise: f64 = c.iter().map(|p| p.1 - t0).sum::<f64>() / c.len() as f64;
+    let max_diff = |x: &[(u32, f64)]| x.iter().zip(&c).map(|(p, q)| (p.1 - q.1).abs()).fold(0.0, f64::max);
+    let rms_diff = |x: &[(u32, f64)]| (x.iter().zip(&c).map(|(p, q)| (p.1 - q.1).powi(2)).sum::<f64>() / c.len() as f64).sqrt();
+    let (ma, mb, ra, rb) = (max_diff(&a), max_diff(&b), rms_diff(&a), rms_diff(&b));
+    eprintln!("rise {rise:.1} K; against 1e5 rays: 1e3 rays max {ma:.3} K rms {ra:.3} K; 1e4 rays max {mb:.3} K rms {rb:.3} K");
+    assert!(rise > 100.0, "heated by {rise} K");
+    // measured: 1e3 rays 0.28 K max (0.087 K rms), 1e4 rays 0.16 K (0.032 K)
+    assert!(mb < 2e-3 * rise, "1e4 rays: {mb} K of a {rise} K rise");
+    assert!(rb < ra, "more rays, nearer: rms {rb} against {ra}");
+}
+
 /// The stage binary Cargo built for this test run (never a stale one from an
 /// earlier build lying in target/).
 fn bin(name: &str) -> PathBuf {
