@@ -49,6 +49,11 @@ SCHEMES = {
     "sgs4 (implicit, path, 4 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4"],
     "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.time_step_s=2e-8",
                                                         "coupling.dem_steps_per_transient_step=250"],
+    # is the 2e-8 s deficit the sweeps' convergence (the coupling dt η/m doubles)?
+    "sgs4at2 (implicit, path, 4 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4", "dem.time_step_s=2e-8",
+                                                           "coupling.dem_steps_per_transient_step=250"],
+    "sgs8at2 (implicit, path, 8 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=8", "dem.time_step_s=2e-8",
+                                                           "coupling.dem_steps_per_transient_step=250"],
     "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
     # the default before the path dissipation (issue 14, fifth session)
     "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.time_step_s=5e-9",
