@@ -54,6 +54,8 @@ SCHEMES = {
                                                            "coupling.dem_steps_per_transient_step=250"],
     "sgs8at2 (implicit, path, 8 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=8", "dem.time_step_s=2e-8",
                                                            "coupling.dem_steps_per_transient_step=250"],
+    # issue 16: the flow's noise in the DEM phase (a quarter of the scene's molecules per solution)
+    "m4 (implicit, path, 1e-8 s, 1/4 of the molecules)": ['coupling.mechanics="dem"', "flow.molecules=12500"],
     "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
     # the default before the path dissipation (issue 14, fifth session)
     "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.time_step_s=5e-9",
