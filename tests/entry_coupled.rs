@@ -250,6 +250,26 @@ fn a_grain_leaving_the_domain_is_handed_over_once() {
     assert!((sp - cfg.trajectory.initial_speed_m_s).abs() < 50.0, "{sp}");
 }
 
+/// 0.2 s of rigid flight near 118 km (fast heating: a ~135 K rise) with one
+/// flow solution throughout (no renewal condition can fire), the config
+/// changed by `set`: the grain temperatures at the hand-over, by grain id,
+/// and the flight time.
+fn heated_rigid_flight(set: impl Fn(&mut Config)) -> (Vec<(u32, f64)>, f64) {
+    let mut cfg = small_config(5e-8, 118e3);
+    cfg.coupling.mechanics = Mechanics::Rigid;
+    cfg.entry.min_height_m = 115.5e3;
+    cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for all
+    cfg.coupling.density_change = 10.0;
+    cfg.coupling.temperature_change = 10.0;
+    cfg.coupling.rotation_angle_deg = 1e9;
+    set(&mut cfg);
+    let s = run(&cfg);
+    let mut t: Vec<(u32, f64)> =
+        s.record.separated.grain_id.iter().cloned().zip(s.record.separated.temperature_K.iter().cloned()).collect();
+    t.sort_by_key(|p| p.0);
+    (t, s.time_s)
+}
+
 /// The heat balance runs on its own step (`thermal.step_s`), apart from the
 /// mechanics' 1 ms transient step: heat steps of 1, 5, 10 (the default) and
 /// 20 ms over 0.2 s of rigid flight near 118 km (fast heating, ~0.1 s time
@@ -257,21 +277,7 @@ fn a_grain_leaving_the_domain_is_handed_over_once() {
 /// the rise of the 1 ms result (docs/validation.md), converging at first order.
 #[test]
 fn the_heat_step_splitting_does_not_change_the_result() {
-    let temps = |heat_dt: f64| {
-        let mut cfg = small_config(5e-8, 118e3);
-        cfg.coupling.mechanics = Mechanics::Rigid;
-        cfg.thermal.step_s = heat_dt;
-        cfg.entry.min_height_m = 115.5e3;
-        cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for all
-        cfg.coupling.density_change = 10.0;
-        cfg.coupling.temperature_change = 10.0;
-        cfg.coupling.rotation_angle_deg = 1e9;
-        let s = run(&cfg);
-        let mut t: Vec<(u32, f64)> =
-            s.record.separated.grain_id.iter().cloned().zip(s.record.separated.temperature_K.iter().cloned()).collect();
-        t.sort_by_key(|p| p.0);
-        (t, s.time_s)
-    };
+    let temps = |heat_dt: f64| heated_rigid_flight(|cfg| cfg.thermal.step_s = heat_dt);
     assert_eq!(Config::default().thermal.step_s, 10e-3);
     let (a, ta) = temps(1e-3);
     let (b, tb) = temps(5e-3);
@@ -380,21 +386,7 @@ fn largest_inertia_along_x(x: &[[f64; 3]], m: &[f64]) -> Vec<[f64; 3]> {
 /// factors, 2.4 times fewer non-zeros in each heat sweep).
 #[test]
 fn fewer_view_factor_rays_leave_the_temperatures() {
-    let temps = |rays: u64| {
-        let mut cfg = small_config(5e-8, 118e3);
-        cfg.coupling.mechanics = Mechanics::Rigid;
-        cfg.radiation.rays_per_grain = rays;
-        cfg.entry.min_height_m = 115.5e3;
-        cfg.coupling.displacement_std_threshold_m = 1.0; // the same flow solutions for all
-        cfg.coupling.density_change = 10.0;
-        cfg.coupling.temperature_change = 10.0;
-        cfg.coupling.rotation_angle_deg = 1e9;
-        let s = run(&cfg);
-        let mut t: Vec<(u32, f64)> =
-            s.record.separated.grain_id.iter().cloned().zip(s.record.separated.temperature_K.iter().cloned()).collect();
-        t.sort_by_key(|p| p.0);
-        t
-    };
+    let temps = |rays: u64| heated_rigid_flight(|cfg| cfg.radiation.rays_per_grain = rays).0;
     let (a, b, c) = (temps(1_000), temps(10_000), temps(100_000));
     let t0 = 278.4;
     let rise: f64 = c.iter().map(|p| p.1 - t0).sum::<f64>() / c.len() as f64;
