@@ -27,7 +27,9 @@ mod clumps;
 pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
-use super::contact::implicit::{damper_impulses, normal_damper, normal_state, Body, DamperFactors, Impulses, NormalState, NOT_STEPPED};
+use super::contact::implicit::{
+    damper_impulses_along, normal_damper, normal_state, unit_normal, Body, DamperFactors, Impulses, NormalState, NOT_STEPPED,
+};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
@@ -1335,10 +1337,9 @@ impl Dem {
             let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
             let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
             let on_clump = clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP);
+            let n = unit_normal(d_vec, d);
             if path {
                 // the normal dissipation of Eq. 25, as the impulse of the path
-                let inv_d = 1.0 / d;
-                let n = [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d];
                 let u = (bi.v[0] - bj.v[0]) * n[0] + (bi.v[1] - bj.v[1]) * n[1] + (bi.v[2] - bj.v[2]) * n[2];
                 let jn = normal_damper(law.dissipation, consts[k as usize].k_hertz(law), &normal[k as usize], u, im[i] + im[j], dt);
                 for c in 0..3 {
@@ -1391,7 +1392,7 @@ impl Dem {
                     to_clump(&before, -1.0);
                 }
             }
-            let (y, imp) = damper_impulses(law, &consts[k as usize], &dampers[k as usize], d_vec, d, overlap, dt, &bi, &bj);
+            let (y, imp) = damper_impulses_along(law, &consts[k as usize], &dampers[k as usize], n, d, overlap, dt, &bi, &bj);
             imp.apply(&mut bi, &mut bj);
             if on_clump {
                 to_clump(&imp, 1.0);

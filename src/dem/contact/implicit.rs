@@ -153,8 +153,31 @@ pub fn damper_impulses(
     bi: &Body,
     bj: &Body,
 ) -> (Yield, Impulses) {
+    damper_impulses_along(law, k, f, unit_normal(d_vec, d), d, overlap, dt, bi, bj)
+}
+
+/// n̂ = `d_vec` / `d`, as the dampers take it (one division).
+#[inline(always)]
+pub fn unit_normal(d_vec: V3, d: f64) -> V3 {
     let inv_d = 1.0 / d;
-    let n = [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d];
+    [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d]
+}
+
+/// [`damper_impulses`] with the unit normal `n` = [`unit_normal`] already at
+/// hand (the DEM's sweep has it from the normal damper).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn damper_impulses_along(
+    law: &ContactLaw,
+    k: &PairConstants,
+    f: &DamperFactors,
+    n: V3,
+    d: f64,
+    overlap: f64,
+    dt: f64,
+    bi: &Body,
+    bj: &Body,
+) -> (Yield, Impulses) {
     let a_i = d * k.lever_i;
     let a_j = d - a_i;
     let mut y = Yield::default();
