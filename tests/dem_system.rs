@@ -87,6 +87,40 @@ fn the_parallel_force_loop_gives_the_serial_result_with(law: ContactLaw) {
 }
 
 #[test]
+fn the_sweep_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
+    // a loaded aggregate that breaks bonds and makes new ones (collisions: pairs
+    // that begin and end touching inside a step, the normal dissipation of the
+    // path), at one and two damper sweeps (the reverse pass, the impulses
+    // taken back), in Morton order (the lane groups of the blocks) and in the
+    // builder's order (most pairs in the colour classes)
+    for sweeps in [1, 2] {
+        for morton in [true, false] {
+            // (~3600 grains: more than one block of the sweep, so that pairs between blocks
+            // go in colour classes)
+            let mut g = small_aggregate(1.35e-6, 5);
+            if morton {
+                let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
+                g = g.permuted(&order);
+            }
+            for (i, f) in g.external_force.iter_mut().enumerate() {
+                *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
+            }
+            let mut a = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
+            let mut b = Dem::new(with_sweeps(sweeps), g, 1e-8, 0.17);
+            b.set_lanes(false);
+            a.run(600).unwrap();
+            b.run(600).unwrap();
+            assert!(a.counters.bonds_broken > 10 && a.counters.bonds_formed > 0, "too quiet a test: {:?}", a.counters);
+            assert_eq!(a.counters, b.counters, "{sweeps} sweeps, Morton order {morton}");
+            for (k, (x, y)) in a.grains.velocity.iter().zip(&b.grains.velocity).enumerate() {
+                assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "grain {k}, {sweeps} sweeps, Morton order {morton}");
+            }
+            assert_eq!(a.grains, b.grains, "{sweeps} sweeps, Morton order {morton}");
+        }
+    }
+}
+
+#[test]
 fn storing_the_grains_in_morton_order_changes_only_the_rounding() {
     // explicit friction: every force is a function of the state, so the order of
     // the grains changes only the summation order

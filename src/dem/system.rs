@@ -28,8 +28,10 @@ pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
 use super::contact::implicit::{
-    damper_impulses_along, normal_damper, normal_state, unit_normal, Body, DamperFactors, Impulses, NormalState, NOT_STEPPED,
+    damper_impulses_along, dampers_of, normal_damper, normal_damper_of, normal_state, unit_normal, Body, DamperFactors, DamperPair,
+    Impulses, NormalState, NOT_STEPPED,
 };
+use super::contact::lanes::{lane3, set_lane3, LaneMask, Lanes, Real, LANES};
 use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
@@ -303,6 +305,15 @@ pub struct Dem {
     /// colour and is swept serially.
     colour_order: Vec<u32>,
     colour_start: Vec<u32>,
+    /// The sweep's pairs in groups of at most `LANES` consecutive pairs that
+    /// share no grain, solved side by side (`lane_groups`): where each group
+    /// starts (and the number of pairs last), and each block's and colour
+    /// class's first group (and their number last).
+    group_start: Vec<u32>,
+    block_groups: Vec<u32>,
+    class_groups: Vec<u32>,
+    /// Solve the lane groups side by side (else one pair at a time: the same bits).
+    lanes: bool,
     /// Each pair's backward-Euler factors, for the step `damper_dt`.
     dampers: Vec<DamperFactors>,
     damper_dt: f64,
@@ -441,6 +452,30 @@ pub fn edge_colours(n_grains: usize, pairs: &[(u32, u32)]) -> Vec<u8> {
         .collect()
 }
 
+/// Groups of at most [`LANES`] consecutive pairs of `pairs[from..to]` that share
+/// no grain (greedy, in order): each group's first pair is pushed on `starts`.
+/// Pairs that share no grain can be solved in any order with the same result,
+/// so the sweep solves a group's pairs side by side.
+pub fn lane_groups(pairs: &[(u32, u32)], from: usize, to: usize, starts: &mut Vec<u32>) {
+    let mut k = from;
+    while k < to {
+        starts.push(k as u32);
+        let mut grains = [u32::MAX; 2 * LANES];
+        let mut m = k;
+        while m < to && m - k < LANES {
+            let (i, j) = pairs[m];
+            let taken = &grains[..2 * (m - k)];
+            if taken.contains(&i) || taken.contains(&j) {
+                break;
+            }
+            grains[2 * (m - k)] = i;
+            grains[2 * (m - k) + 1] = j;
+            m += 1;
+        }
+        k = m;
+    }
+}
+
 /// The items `k` of `0..colour.len()` for which `group(k)` is some group, by group and
 /// within a group ordered by (colour, index); with the start of each group.
 fn grouped_by_colour(colour: &[u8], groups: usize, group: &dyn Fn(usize) -> Option<usize>) -> (Vec<u32>, Vec<u32>) {
@@ -539,6 +574,10 @@ impl Dem {
             block_start: vec![0],
             colour_order: vec![],
             colour_start: vec![0],
+            group_start: vec![],
+            block_groups: vec![0],
+            class_groups: vec![0],
+            lanes: true,
             fric_dv: vec![[0.0; 3]; n],
             fric_dw: vec![[0.0; 3]; n],
             v_pred: grains.velocity.clone(),
@@ -627,6 +666,12 @@ impl Dem {
     /// Serial loops instead of rayon (gives the same result).
     pub fn set_parallel(&mut self, parallel: bool) {
         self.parallel = parallel;
+    }
+
+    /// The damper sweep one pair at a time instead of [`LANES`] pairs side by
+    /// side (gives the same result to the bit).
+    pub fn set_lanes(&mut self, lanes: bool) {
+        self.lanes = lanes;
     }
 
     /// Pairs within the sum of the radii plus the skin, from a cell grid;
@@ -733,6 +778,22 @@ impl Dem {
             let blocked = block_order.len() as u32;
             (self.block_order, self.block_start) = ((0..blocked).collect(), block_start);
             (self.colour_order, self.colour_start) = ((blocked..pairs.len() as u32).collect(), colour_start);
+            // the lane groups, block by block, then class by class
+            let ij: Vec<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
+            let mut group_start = Vec::with_capacity(pairs.len() / LANES + 2);
+            let mut ranges = |starts: &[u32], offset: u32| -> Vec<u32> {
+                let mut first = Vec::with_capacity(starts.len());
+                for w in starts.windows(2) {
+                    first.push(group_start.len() as u32);
+                    lane_groups(&ij, (offset + w[0]) as usize, (offset + w[1]) as usize, &mut group_start);
+                }
+                first.push(group_start.len() as u32);
+                first
+            };
+            self.block_groups = ranges(&self.block_start, 0);
+            self.class_groups = ranges(&self.colour_start, blocked);
+            group_start.push(pairs.len() as u32);
+            self.group_start = group_start;
             self.damper_dt = 0.0; // factors for the new list at the next sweep
         }
         self.as_i = as_i;
@@ -1406,8 +1467,122 @@ impl Dem {
             }
             y.any() as u64
         };
+        // The same as `relax` for the pairs `from..to` of one lane group (they share
+        // no grain), side by side: every lane does the scalar operations (module
+        // `lanes`), so the results are those of `relax` to the bit.
+        let relax_lanes = |from: usize, to: usize| -> u64 {
+            let splat = Lanes::splat;
+            // lanes without a pair to solve keep harmless values and are not written back
+            let mut gathered = [false; LANES];
+            let mut before = Impulses::<Lanes>::default();
+            let (mut bi, mut bj) = (Body::<Lanes>::default(), Body::<Lanes>::default());
+            let mut d_vec = [splat(1.0), splat(0.0), splat(0.0)];
+            let mut r_sum = splat(0.5);
+            let mut ns = NormalState { last: splat(NOT_STEPPED), now: splat(NOT_STEPPED), slope: splat(0.0) };
+            let mut k_h = splat(1.0);
+            let mut pair = DamperPair { r_red: splat(1e-5), lever_i: splat(0.5), sliding: splat(0.0), rotation: splat(0.0) };
+            for (l, k) in (from..to).enumerate() {
+                if store {
+                    // SAFETY: each pair is solved once per pass, by one task
+                    let s = unsafe { &mut *pimp.at(k) };
+                    let b = if pass > 0 { *s } else { std::mem::take(s) };
+                    set_lane3(&mut before.linear, l, b.linear);
+                    set_lane3(&mut before.angular_i, l, b.angular_i);
+                    set_lane3(&mut before.angular_j, l, b.angular_j);
+                }
+                let p = &pairs[k];
+                let due = path && normal[k].last >= 0.0;
+                if !(p.in_contact || due) {
+                    continue;
+                }
+                gathered[l] = true;
+                let (i, j) = (p.i as usize, p.j as usize);
+                set_lane3(&mut d_vec, l, [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]]);
+                r_sum.0[l] = p.r_sum;
+                // SAFETY: the grains of a lane group are the only ones read or written
+                // by this task now (as in `relax`), and no two lanes share one
+                let (vi, wi, vj, wj) = unsafe { (&*pv.at(i), &*pw.at(i), &*pv.at(j), &*pw.at(j)) };
+                set_lane3(&mut bi.v, l, *vi);
+                set_lane3(&mut bi.w, l, *wi);
+                set_lane3(&mut bj.v, l, *vj);
+                set_lane3(&mut bj.w, l, *wj);
+                (bi.inv_mass.0[l], bi.inv_inertia.0[l], bj.inv_mass.0[l], bj.inv_inertia.0[l]) = (im[i], ii[i], im[j], ii[j]);
+                let s = &normal[k];
+                (ns.last.0[l], ns.now.0[l], ns.slope.0[l]) = (s.last, s.now, s.slope);
+                let c = &consts[k];
+                k_h.0[l] = c.k_hertz(law);
+                (pair.r_red.0[l], pair.lever_i.0[l]) = (c.r_red, c.lever_i);
+                (pair.sliding.0[l], pair.rotation.0[l]) = (dampers[k].sliding, dampers[k].rotation);
+            }
+            let zero = splat(0.0);
+            let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
+            let overlap = r_sum - d;
+            let touching = overlap.gt(zero);
+            let solved = LaneMask(gathered) & d.ne(zero) & (touching | LaneMask([path; LANES]));
+            let n = unit_normal(d_vec, d);
+            if path {
+                let u = (bi.v[0] - bj.v[0]) * n[0] + (bi.v[1] - bj.v[1]) * n[1] + (bi.v[2] - bj.v[2]) * n[2];
+                let jn = normal_damper_of(law.dissipation, k_h, &ns, u, bi.inv_mass + bj.inv_mass, dt);
+                for c in 0..3 {
+                    bi.v[c] = bi.v[c] - jn * n[c] * bi.inv_mass;
+                    bj.v[c] = bj.v[c] + jn * n[c] * bj.inv_mass;
+                }
+            }
+            // (a pair just apart takes only the normal dissipation)
+            let (vi_normal, vj_normal) = (bi.v, bj.v);
+            if pass > 0 {
+                before.negated().apply(&mut bi, &mut bj);
+            }
+            let (y, imp) = dampers_of(law, &pair, n, d, overlap, dt, &bi, &bj);
+            imp.apply(&mut bi, &mut bj);
+            let mut yielding = 0;
+            for (l, k) in (from..to).enumerate() {
+                if !solved.0[l] {
+                    continue;
+                }
+                let (i, j) = (pairs[k].i as usize, pairs[k].j as usize);
+                // SAFETY: as in the gather
+                let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
+                if !touching.0[l] {
+                    (*vi, *vj) = (lane3(&vi_normal, l), lane3(&vj_normal, l));
+                    continue;
+                }
+                (*vi, *wi, *vj, *wj) = (lane3(&bi.v, l), lane3(&bi.w, l), lane3(&bj.v, l), lane3(&bj.w, l));
+                if store {
+                    // SAFETY: as above
+                    let s = unsafe { &mut *pimp.at(k) };
+                    *s = Impulses {
+                        linear: lane3(&imp.linear, l),
+                        angular_i: lane3(&imp.angular_i, l),
+                        angular_j: lane3(&imp.angular_j, l),
+                    };
+                }
+                let any = y.sliding.0[l] || y.twisting.0[l] || y.rolling.0[l];
+                if any && !yielded.is_empty() {
+                    yielded[k].store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+                yielding += any as u64;
+            }
+            yielding
+        };
+        // a lane group: side by side, or one pair at a time (clumps, or a group of one)
+        let gs = &self.group_start;
+        let lanes = self.lanes && !clumped && gs.last() == Some(&(pairs.len() as u32));
+        let group = |g: usize| -> u64 {
+            let (from, to) = (gs[g] as usize, gs[g + 1] as usize);
+            if lanes && to - from > 1 {
+                relax_lanes(from, to)
+            } else {
+                (from as u32..to as u32).map(relax).sum::<u64>()
+            }
+        };
+        // (without lane groups, one pair per step of the sweep's order)
         let blocks = self.block_start.len() - 1;
         let block = |b: usize| {
+            if lanes {
+                let order = self.block_groups[b] as usize..self.block_groups[b + 1] as usize;
+                return if reverse { order.rev().map(group).sum::<u64>() } else { order.map(group).sum::<u64>() };
+            }
             let order = self.block_order[self.block_start[b] as usize..self.block_start[b + 1] as usize].iter();
             if reverse {
                 order.rev().map(|&k| relax(k)).sum::<u64>()
@@ -1428,8 +1603,20 @@ impl Dem {
             for n in 0..classes {
                 let c = if reverse { classes - 1 - n } else { n };
                 let class = &self.colour_order[self.colour_start[c] as usize..self.colour_start[c + 1] as usize];
+                let parallel = self.parallel && c < MAX_COLOURS && class.len() >= 2 * SWEEP_CHUNK;
+                if lanes {
+                    let order = self.class_groups[c] as usize..self.class_groups[c + 1] as usize;
+                    yielding += if parallel {
+                        order.into_par_iter().with_min_len(SWEEP_CHUNK / LANES).map(group).sum::<u64>()
+                    } else if reverse {
+                        order.rev().map(group).sum::<u64>()
+                    } else {
+                        order.map(group).sum::<u64>()
+                    };
+                    continue;
+                }
                 // the spill class (pairs without a free colour) may share grains: serial
-                yielding += if self.parallel && c < MAX_COLOURS && class.len() >= 2 * SWEEP_CHUNK {
+                yielding += if parallel {
                     class.par_iter().with_min_len(SWEEP_CHUNK).map(|&k| relax(k)).sum::<u64>()
                 } else if reverse {
                     class.iter().rev().map(|&k| relax(k)).sum::<u64>()

@@ -24,25 +24,28 @@
 //! opposite of those on i. Momentum and angular momentum are conserved to
 //! round-off and the kinetic energy never grows (tests below).
 
+use super::lanes::{cross, dot, select3, Real, R3};
 use super::ringl_urbassek::{ContactLaw, PairConstants};
-use crate::geometry::vec3::{cross, dot, V3};
+use crate::geometry::vec3::V3;
 
 /// One grain as the damper step sees it: velocity, angular velocity and its
-/// inverse mass and moment of inertia (0 for a grain held fixed).
+/// inverse mass and moment of inertia (0 for a grain held fixed); with `R` =
+/// [`Lanes`], one grain per lane.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Body {
-    pub v: V3,
-    pub w: V3,
-    pub inv_mass: f64,
-    pub inv_inertia: f64,
+pub struct Body<R = f64> {
+    pub v: R3<R>,
+    pub w: R3<R>,
+    pub inv_mass: R,
+    pub inv_inertia: R,
 }
 
-/// Which dampers were at their caps (yielding) in the step.
+/// Which dampers were at their caps (yielding) in the step (a [`LaneMask`]
+/// each for pairs side by side).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Yield {
-    pub sliding: bool,
-    pub twisting: bool,
-    pub rolling: bool,
+pub struct Yield<M = bool> {
+    pub sliding: M,
+    pub twisting: M,
+    pub rolling: M,
 }
 
 impl Yield {
@@ -86,12 +89,10 @@ impl DamperFactors {
 /// |u|² = `u2` and cap² = `cap2` (a square root only at the cap).
 /// Returns (factor, capped).
 #[inline(always)]
-fn impulse_factor(linear: f64, cap2: f64, dt: f64, u2: f64) -> (f64, bool) {
-    if linear * linear * u2 > cap2 * dt * dt {
-        (dt * (cap2 / u2).sqrt(), true)
-    } else {
-        (linear, false)
-    }
+fn impulse_factor<R: Real>(linear: R, cap2: R, dt: f64, u2: R) -> (R, R::Mask) {
+    let dt_r = R::splat(dt);
+    let capped = (linear * linear * u2).gt(cap2 * dt_r * dt_r);
+    (R::select(capped, dt_r * (cap2 / u2).sqrt(), linear), capped)
 }
 
 /// The sliding, twisting and rolling dampers of one touching pair over one
@@ -119,22 +120,28 @@ pub fn relax_dampers(
 /// The impulses of one pair's dampers over a step: `linear` on i (−`linear`
 /// on j) and the angular impulses on i and on j about their centres.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Impulses {
-    pub linear: V3,
-    pub angular_i: V3,
-    pub angular_j: V3,
+pub struct Impulses<R = f64> {
+    pub linear: R3<R>,
+    pub angular_i: R3<R>,
+    pub angular_j: R3<R>,
 }
 
-impl Impulses {
+impl<R: Real> Impulses<R> {
     /// The grains' velocities changed by the impulses.
     #[inline(always)]
-    pub fn apply(&self, bi: &mut Body, bj: &mut Body) {
+    pub fn apply(&self, bi: &mut Body<R>, bj: &mut Body<R>) {
         for c in 0..3 {
-            bi.v[c] += bi.inv_mass * self.linear[c];
-            bj.v[c] -= bj.inv_mass * self.linear[c];
-            bi.w[c] += bi.inv_inertia * self.angular_i[c];
-            bj.w[c] += bj.inv_inertia * self.angular_j[c];
+            bi.v[c] = bi.v[c] + bi.inv_mass * self.linear[c];
+            bj.v[c] = bj.v[c] - bj.inv_mass * self.linear[c];
+            bi.w[c] = bi.w[c] + bi.inv_inertia * self.angular_i[c];
+            bj.w[c] = bj.w[c] + bj.inv_inertia * self.angular_j[c];
         }
+    }
+
+    /// The impulses with the opposite sign.
+    #[inline(always)]
+    pub fn negated(&self) -> Self {
+        Impulses { linear: self.linear.map(|c| -c), angular_i: self.angular_i.map(|c| -c), angular_j: self.angular_j.map(|c| -c) }
     }
 }
 
@@ -158,8 +165,8 @@ pub fn damper_impulses(
 
 /// n̂ = `d_vec` / `d`, as the dampers take it (one division).
 #[inline(always)]
-pub fn unit_normal(d_vec: V3, d: f64) -> V3 {
-    let inv_d = 1.0 / d;
+pub fn unit_normal<R: Real>(d_vec: R3<R>, d: R) -> R3<R> {
+    let inv_d = R::splat(1.0) / d;
     [d_vec[0] * inv_d, d_vec[1] * inv_d, d_vec[2] * inv_d]
 }
 
@@ -178,16 +185,43 @@ pub fn damper_impulses_along(
     bi: &Body,
     bj: &Body,
 ) -> (Yield, Impulses) {
+    let pair = DamperPair { r_red: k.r_red, lever_i: k.lever_i, sliding: f.sliding, rotation: f.rotation };
+    dampers_of(law, &pair, n, d, overlap, dt, bi, bj)
+}
+
+/// What the dampers of a pair need of its constants and factors
+/// ([`PairConstants`], [`DamperFactors`]), one pair per lane.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DamperPair<R> {
+    pub r_red: R,
+    pub lever_i: R,
+    pub sliding: R,
+    pub rotation: R,
+}
+
+/// [`damper_impulses_along`] for one pair (`R` = `f64`) or several side by side
+/// (`R` = [`Lanes`]: each lane the scalar result to the bit).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn dampers_of<R: Real>(
+    law: &ContactLaw,
+    k: &DamperPair<R>,
+    n: R3<R>,
+    d: R,
+    overlap: R,
+    dt: f64,
+    bi: &Body<R>,
+    bj: &Body<R>,
+) -> (Yield<R::Mask>, Impulses<R>) {
+    let zero = R::splat(0.0);
     let a_i = d * k.lever_i;
     let a_j = d - a_i;
-    let mut y = Yield::default();
     // The three dampers act in turn, each on the velocities the last one left.
     // Their effects are tracked on the pair's relative motion and applied to
     // the grains once at the end: the sliding impulse P (⊥ n̂) turns the relative
     // spin by (a_i/I_i − a_j/I_j) n̂ × P, which has no twisting part; the
     // twisting impulse (∥ n̂) has no rolling part.
-    let mut p = [0.0; 3];
-    let mut w_rel = [bi.w[0] - bj.w[0], bi.w[1] - bj.w[1], bi.w[2] - bj.w[2]];
+    let w_rel = [bi.w[0] - bj.w[0], bi.w[1] - bj.w[1], bi.w[2] - bj.w[2]];
 
     // sliding, Eq. 26: the contact point's tangential velocity
     let rel = [bi.v[0] - bj.v[0], bi.v[1] - bj.v[1], bi.v[2] - bj.v[2]];
@@ -197,42 +231,41 @@ pub fn damper_impulses_along(
     let vn = dot(v_c, n);
     let v_t = [v_c[0] - vn * n[0], v_c[1] - vn * n[1], v_c[2] - vn * n[2]];
     let vt2 = dot(v_t, v_t);
-    let mut np = [0.0; 3];
-    if vt2 > 0.0 {
-        // an impulse P ⊥ n̂ at the contact changes v_t by K P
-        let cap = 0.5 * law.shear_modulus * k.r_red * overlap;
-        let (c, capped) = impulse_factor(f.sliding, cap * cap, dt, vt2);
-        y.sliding = capped;
-        p = [-c * v_t[0], -c * v_t[1], -c * v_t[2]];
-        np = cross(n, p);
-        let turn = a_i * bi.inv_inertia - a_j * bj.inv_inertia;
-        for c in 0..3 {
-            w_rel[c] += turn * np[c];
-        }
-    }
+    // (where v_t = 0 nothing slides: the impulse stays 0)
+    let slides = vt2.gt(zero);
+    // an impulse P ⊥ n̂ at the contact changes v_t by K P
+    let cap = R::splat(0.5 * law.shear_modulus) * k.r_red * overlap;
+    let (c, capped) = impulse_factor(k.sliding, cap * cap, dt, vt2);
+    let sliding = slides & capped;
+    let p = select3(slides, [-c * v_t[0], -c * v_t[1], -c * v_t[2]], [zero; 3]);
+    let np = select3(slides, cross(n, p), [zero; 3]);
+    let turn = a_i * bi.inv_inertia - a_j * bj.inv_inertia;
+    let w_rel = select3(slides, [w_rel[0] + turn * np[0], w_rel[1] + turn * np[1], w_rel[2] + turn * np[2]], w_rel);
 
     // twisting and rolling, Eqs. 28–29: an angular impulse L on i, −L on j
     // changes the relative spin by (1/I_i + 1/I_j) L
     let tw = dot(w_rel, n);
-    let mut l = [0.0; 3];
-    if tw != 0.0 {
-        // cap (G/3π) a³ with a² = δ r_red, squared: no root
-        let c = law.shear_modulus / (3.0 * std::f64::consts::PI) * k.r_red * overlap;
-        let (c, capped) = impulse_factor(f.rotation, c * c * k.r_red * overlap, dt, tw * tw);
-        y.twisting = capped;
-        l = [-c * tw * n[0], -c * tw * n[1], -c * tw * n[2]];
-    }
+    let twists = tw.ne(zero);
+    // cap (G/3π) a³ with a² = δ r_red, squared: no root
+    let c = R::splat(law.shear_modulus / (3.0 * std::f64::consts::PI)) * k.r_red * overlap;
+    let (c, capped) = impulse_factor(k.rotation, c * c * k.r_red * overlap, dt, tw * tw);
+    let twisting = twists & capped;
+    let l = select3(twists, [-c * tw * n[0], -c * tw * n[1], -c * tw * n[2]], [zero; 3]);
     let w_ro = [w_rel[0] - tw * n[0], w_rel[1] - tw * n[1], w_rel[2] - tw * n[2]];
     let ro2 = dot(w_ro, w_ro);
-    if ro2 > 0.0 {
-        let cap = 2.0 * k.f_adh(law) * law.critical_rolling_displacement;
-        let (c, capped) = impulse_factor(f.rotation, cap * cap, dt, ro2);
-        y.rolling = capped;
-        for c_ in 0..3 {
-            l[c_] -= c * w_ro[c_];
-        }
-    }
-    let imp = Impulses { linear: p, angular_i: [0, 1, 2].map(|c| a_i * np[c] + l[c]), angular_j: [0, 1, 2].map(|c| a_j * np[c] - l[c]) };
+    let rolls = ro2.gt(zero);
+    // 2 F_adh ξ, F_adh = 4π γ r_red (Eq. 1)
+    let cap =
+        R::splat(2.0) * (R::splat(4.0 * std::f64::consts::PI * law.surface_energy) * k.r_red) * R::splat(law.critical_rolling_displacement);
+    let (c, capped) = impulse_factor(k.rotation, cap * cap, dt, ro2);
+    let rolling = rolls & capped;
+    let l = select3(rolls, [l[0] - c * w_ro[0], l[1] - c * w_ro[1], l[2] - c * w_ro[2]], l);
+    let y = Yield { sliding, twisting, rolling };
+    let imp = Impulses {
+        linear: p,
+        angular_i: [a_i * np[0] + l[0], a_i * np[1] + l[1], a_i * np[2] + l[2]],
+        angular_j: [a_j * np[0] - l[0], a_j * np[1] - l[1], a_j * np[2] - l[2]],
+    };
     (y, imp)
 }
 
@@ -256,10 +289,10 @@ pub fn pow15(overlap: f64) -> f64 {
 /// the sweep only reads it, so that no square root or division lies on the
 /// sweep's chain of dependent velocity updates.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NormalState {
-    pub last: f64,
-    pub now: f64,
-    pub slope: f64,
+pub struct NormalState<R = f64> {
+    pub last: R,
+    pub now: R,
+    pub slope: R,
 }
 
 impl Default for NormalState {
@@ -281,15 +314,11 @@ impl NormalState {
 /// stepped, its whole first step), before the approach speed `u` is known.
 /// `c` = (2/3) k_h A.
 #[inline(always)]
-fn second_half(c: f64, k_h: f64, s: &NormalState, dt: f64) -> f64 {
-    let now = s.now.max(0.0);
-    if s.last >= 0.0 {
-        (0.5 * c * (now - s.last)).max(-0.25 * dt * k_h * (s.last + now))
-    } else if s.now > 0.0 {
-        c * now
-    } else {
-        0.0
-    }
+fn second_half<R: Real>(c: R, k_h: R, s: &NormalState<R>, dt: f64) -> R {
+    let zero = R::splat(0.0);
+    let now = s.now.max(zero);
+    let stepped = (R::splat(0.5) * c * (now - s.last)).max(R::splat(-0.25 * dt) * k_h * (s.last + now));
+    R::select(s.last.ge(zero), stepped, R::select(s.now.gt(zero), c * now, zero))
 }
 
 /// The force loop's part of the normal dissipation "path": the state of a pair
@@ -334,20 +363,24 @@ pub fn normal_state(a: f64, k_h: f64, overlap: f64, prev: &NormalState, shift: b
 /// J (on i: −J n̂, on j: +J n̂; u changes by −k_n J).
 #[inline(always)]
 pub fn normal_damper(a: f64, k_h: f64, s: &NormalState, u: f64, k_n: f64, dt: f64) -> f64 {
-    let c = 2.0 / 3.0 * k_h * a;
-    let mut j = second_half(c, k_h, s, dt);
-    if s.last < 0.0 {
-        j = j.min(u.max(0.0) / k_n);
-    }
-    if s.now <= 0.0 {
-        return j;
-    }
+    normal_damper_of(a, k_h, s, u, k_n, dt)
+}
+
+/// [`normal_damper`] for one pair (`R` = `f64`) or several side by side (`R` =
+/// [`Lanes`]: each lane the scalar result to the bit).
+#[inline(always)]
+pub fn normal_damper_of<R: Real>(a: f64, k_h: R, s: &NormalState<R>, u: R, k_n: R, dt: f64) -> R {
+    let zero = R::splat(0.0);
+    let c = R::splat(2.0 / 3.0) * k_h * R::splat(a);
+    let j = second_half(c, k_h, s, dt);
+    let j = R::select(s.last.lt(zero), j.min(u.max(zero) / k_n), j);
     // the first half of this step (the factor does not depend on u: off the chain)
-    let g = 0.5 * c * s.slope * dt;
-    let u1 = (u - k_n * j) * (1.0 / (1.0 + g * k_n));
+    let g = R::splat(0.5) * c * s.slope * R::splat(dt);
+    let u1 = (u - k_n * j) * (R::splat(1.0) / (R::splat(1.0) + g * k_n));
     // the floor, with the secant's δ^{3/2} at the drift's end
-    let p1 = s.now + s.slope * dt * u1;
-    j + (g * u1).max(-0.25 * dt * k_h * (s.now + p1.max(0.0)))
+    let p1 = s.now + s.slope * R::splat(dt) * u1;
+    let first = j + (g * u1).max(R::splat(-0.25 * dt) * k_h * (s.now + p1.max(zero)));
+    R::select(s.now.le(zero), j, first)
 }
 
 #[cfg(test)]
@@ -602,5 +635,91 @@ mod tests {
         let after_sliding = 1e-3 * (1.0 - a_i * a_i * bi.inv_inertia * f.sliding);
         let expect = after_sliding / (1.0 + eta * bi.inv_inertia * dt);
         assert!((bi.w[2] / expect - 1.0).abs() < 1e-12, "{} vs {expect}", bi.w[2]);
+    }
+
+    /// Pairs side by side give each pair's scalar result to the bit: the dampers
+    /// below and at their caps, without sliding or twisting (exact zeros), and
+    /// the normal dissipation of a new, a stepped and a just-separated pair.
+    #[test]
+    fn the_dampers_side_by_side_give_the_scalar_results_to_the_bit() {
+        use super::super::lanes::{lane3, Lanes, LANES};
+        let l = law();
+        let dt = 1e-8;
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut checked = [0usize; 4];
+        for round in 0..200 {
+            let mut cases = vec![];
+            for lane in 0..LANES {
+                let (ri, rj) = (20e-6 * (1.0 + rnd()), 30e-6 * (1.0 + rnd()));
+                let ov = 1e-8 * (1.0 + rnd());
+                let n = {
+                    let v = [rnd(), rnd(), rnd()];
+                    let d = dot(v, v).sqrt();
+                    v.map(|c| c / d)
+                };
+                let (mi, ii) = grain(ri);
+                let (mj, ij) = grain(rj);
+                // speeds from creep (below the caps) to fast (at them); some exactly at rest
+                let scale = 10f64.powf(-6.0 + 8.0 * (rnd() + 0.5));
+                let at_rest = (round + lane) % 5 == 0;
+                let spin = (round + lane) % 7 == 0;
+                let v = |r: &mut dyn FnMut() -> f64| if at_rest { [0.0; 3] } else { [scale * r(), scale * r(), scale * r()] };
+                let bi =
+                    Body { v: v(&mut rnd), w: if spin { [0.0; 3] } else { v(&mut rnd).map(|c| c / ri) }, inv_mass: mi, inv_inertia: ii };
+                let bj =
+                    Body { v: v(&mut rnd), w: if spin { [0.0; 3] } else { v(&mut rnd).map(|c| c / rj) }, inv_mass: mj, inv_inertia: ij };
+                let k = PairConstants::new(ri, rj);
+                let f = DamperFactors::new(&l, &k, (ri, rj), (mi, ii), (mj, ij), dt);
+                let p15 = |o: f64| pow15(o);
+                let s = match (round + lane) % 4 {
+                    0 => NormalState::default(),
+                    1 => NormalState { last: NOT_STEPPED, now: p15(ov), slope: 1.5 * ov.sqrt() },
+                    2 => NormalState { last: p15(ov * (1.0 + 0.1 * rnd())), now: NOT_STEPPED, slope: 0.0 },
+                    _ => NormalState { last: p15(ov * (1.0 + 0.1 * rnd())), now: p15(ov), slope: 1.5 * ov.sqrt() },
+                };
+                let u = scale * rnd();
+                cases.push((k, f, n, ri + rj - ov, ov, bi, bj, s, u));
+            }
+            let g = |get: &dyn Fn(usize) -> f64| Lanes(std::array::from_fn(get));
+            let g3 = |get: &dyn Fn(usize) -> V3| [0, 1, 2].map(|c| g(&|q| get(q)[c]));
+            let body = |get: &dyn Fn(usize) -> Body| Body {
+                v: g3(&|q| get(q).v),
+                w: g3(&|q| get(q).w),
+                inv_mass: g(&|q| get(q).inv_mass),
+                inv_inertia: g(&|q| get(q).inv_inertia),
+            };
+            let pair = DamperPair {
+                r_red: g(&|q| cases[q].0.r_red),
+                lever_i: g(&|q| cases[q].0.lever_i),
+                sliding: g(&|q| cases[q].1.sliding),
+                rotation: g(&|q| cases[q].1.rotation),
+            };
+            let (bi, bj) = (body(&|q| cases[q].5), body(&|q| cases[q].6));
+            let (y, imp) = dampers_of(&l, &pair, g3(&|q| cases[q].2), g(&|q| cases[q].3), g(&|q| cases[q].4), dt, &bi, &bj);
+            let ns = NormalState { last: g(&|q| cases[q].7.last), now: g(&|q| cases[q].7.now), slope: g(&|q| cases[q].7.slope) };
+            let k_h = g(&|q| cases[q].0.k_hertz(&l));
+            let k_n = g(&|q| cases[q].5.inv_mass + cases[q].6.inv_mass);
+            let jn = normal_damper_of(l.dissipation, k_h, &ns, g(&|q| cases[q].8), k_n, dt);
+            for (q, (k, f, n, d, ov, bi, bj, s, u)) in cases.iter().enumerate() {
+                let (ys, is) = damper_impulses_along(&l, k, f, *n, *d, *ov, dt, bi, bj);
+                let bits = |v: V3| v.map(f64::to_bits);
+                assert_eq!(bits(lane3(&imp.linear, q)), bits(is.linear), "round {round} lane {q}");
+                assert_eq!(bits(lane3(&imp.angular_i, q)), bits(is.angular_i), "round {round} lane {q}");
+                assert_eq!(bits(lane3(&imp.angular_j, q)), bits(is.angular_j), "round {round} lane {q}");
+                assert_eq!((y.sliding.0[q], y.twisting.0[q], y.rolling.0[q]), (ys.sliding, ys.twisting, ys.rolling));
+                let js = normal_damper(l.dissipation, k.k_hertz(&l), s, *u, bi.inv_mass + bj.inv_mass, dt);
+                assert_eq!(jn.0[q].to_bits(), js.to_bits(), "round {round} lane {q}");
+                checked[0] += ys.sliding as usize;
+                checked[1] += (!ys.sliding && is.linear != [0.0; 3]) as usize;
+                checked[2] += ys.rolling as usize;
+                checked[3] += (is.linear == [0.0; 3]) as usize;
+            }
+        }
+        // every branch was taken: sliding at and below its cap, rolling at its cap, nothing sliding
+        assert!(checked.iter().all(|&c| c > 10), "{checked:?}");
     }
 }

@@ -1,6 +1,7 @@
 //! Contact kernels: plain functions of plain numbers (Sect. 2.1).
 
 pub mod implicit;
+pub mod lanes;
 pub mod ringl_urbassek;
 
 /// Reduced radius of Eq. 2, 1/r_red = 1/r_i + 1/r_j (m).
