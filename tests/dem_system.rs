@@ -87,7 +87,7 @@ fn the_parallel_force_loop_gives_the_serial_result_with(law: ContactLaw) {
 }
 
 #[test]
-fn the_sweep_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
+fn the_dem_step_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
     // a loaded aggregate that breaks bonds and makes new ones (collisions: pairs
     // that begin and end touching inside a step, the normal dissipation of the
     // path), at one and two damper sweeps (the reverse pass, the impulses

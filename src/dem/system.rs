@@ -28,11 +28,11 @@ pub use clumps::NO_CLUMP;
 
 use super::clump::Clump;
 use super::contact::implicit::{
-    damper_impulses_along, dampers_of, normal_damper, normal_damper_of, normal_state, unit_normal, Body, DamperFactors, DamperPair,
-    Impulses, NormalState, NOT_STEPPED,
+    damper_impulses_along, dampers_of, normal_damper, normal_damper_of, normal_state, normal_state_of, unit_normal, Body, DamperFactors,
+    DamperPair, Impulses, NormalState, NOT_STEPPED,
 };
 use super::contact::lanes::{lane3, set_lane3, LaneMask, Lanes, Real, LANES};
-use super::contact::ringl_urbassek::{contact_with, normal_force_with, ContactLaw, PairConstants};
+use super::contact::ringl_urbassek::{contact_with, normal_force_of, normal_force_with, ContactLaw, PairConstants};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
 use rayon::prelude::*;
@@ -312,7 +312,8 @@ pub struct Dem {
     group_start: Vec<u32>,
     block_groups: Vec<u32>,
     class_groups: Vec<u32>,
-    /// Solve the lane groups side by side (else one pair at a time: the same bits).
+    /// The lane groups side by side in the sweep and the force loop (else one
+    /// pair at a time: the same bits).
     lanes: bool,
     /// Each pair's backward-Euler factors, for the step `damper_dt`.
     dampers: Vec<DamperFactors>,
@@ -668,8 +669,8 @@ impl Dem {
         self.parallel = parallel;
     }
 
-    /// The damper sweep one pair at a time instead of [`LANES`] pairs side by
-    /// side (gives the same result to the bit).
+    /// The damper sweep and the force loop one pair at a time instead of
+    /// [`LANES`] pairs side by side (gives the same result to the bit).
     pub fn set_lanes(&mut self, lanes: bool) {
         self.lanes = lanes;
     }
@@ -969,22 +970,121 @@ impl Dem {
                 }
                 tally(a, (ev, rel, capped, res, k))
             };
+            // The pairs of a lane group (they share no grain) side by side where they
+            // touch: every lane does the scalar operations (module `lanes`), so the
+            // forces, states and events are those of `pair` to the bit; a pair apart,
+            // or any pair of a system with rigid clumps, goes through `pair`.
+            let gs = &self.group_start;
+            let lanes = self.lanes && wake.is_empty() && gs.last() == Some(&(self.pairs.len() as u32));
+            let group = |mut a: Acc, gr: usize| -> Acc {
+                let (from, to) = (gs[gr] as usize, gs[gr + 1] as usize);
+                if !lanes || to - from == 1 {
+                    return (from..to).fold(a, pair);
+                }
+                let splat = Lanes::splat;
+                let mut touching = [false; LANES];
+                let mut d_vec = [splat(1.0), splat(0.0), splat(0.0)];
+                let mut v_rel = [splat(0.0); 3];
+                let (mut dd, mut r_sum, mut r_red, mut k_n) = (splat(1.0), splat(2.0), splat(1.0), splat(0.0));
+                let (mut f_adh, mut k_h) = (splat(0.0), splat(0.0));
+                let mut ns = NormalState { last: splat(NOT_STEPPED), now: splat(NOT_STEPPED), slope: splat(0.0) };
+                for (l, k) in (from..to).enumerate() {
+                    // SAFETY: as in `pair` (read only here)
+                    let p = unsafe { &*pp.at(k) };
+                    let (i, j) = (p.i as usize, p.j as usize);
+                    let (xi, xj) = (&g.position[i], &g.position[j]);
+                    let dv = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+                    let ddl = dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2];
+                    if ddl >= p.r_sum * p.r_sum || ddl == 0.0 {
+                        continue;
+                    }
+                    touching[l] = true;
+                    set_lane3(&mut d_vec, l, dv);
+                    let (vi, vj) = (&v_pred[i], &v_pred[j]);
+                    set_lane3(&mut v_rel, l, [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]);
+                    let c = &consts[k];
+                    (dd.0[l], r_sum.0[l], r_red.0[l]) = (ddl, p.r_sum, c.r_red);
+                    k_n.0[l] = g.inv_mass[i] + g.inv_mass[j];
+                    (f_adh.0[l], k_h.0[l]) = (c.f_adh(law), c.k_hertz(law));
+                    // SAFETY: as in `pair`
+                    let s = unsafe { &*pn.at(k) };
+                    (ns.last.0[l], ns.now.0[l], ns.slope.0[l]) = (s.last, s.now, s.slope);
+                }
+                if !touching.contains(&true) {
+                    return (from..to).fold(a, pair);
+                }
+                let d = dd.sqrt();
+                let overlap = r_sum - d;
+                let vn = (v_rel[0] * d_vec[0] + v_rel[1] * d_vec[1] + v_rel[2] * d_vec[2]) / d;
+                // "path": the dissipation is the sweep's impulse, the force is conservative
+                let f_n = normal_force_of(law, f_adh, k_h, overlap, if path { splat(0.0) } else { vn });
+                let state = if path { normal_state_of(law.dissipation, k_h, overlap, &ns, shift, vn, f_n, k_n, dt_state) } else { ns };
+                let f = f_n / d;
+                let force = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
+                let rel = overlap / r_red;
+                for (l, k) in (from..to).enumerate() {
+                    if !touching[l] {
+                        a = pair(a, k);
+                        continue;
+                    }
+                    // SAFETY: as in `pair`
+                    let (p, s) = unsafe { (&mut *pp.at(k), &mut *pn.at(k)) };
+                    if path {
+                        *s = NormalState { last: state.last.0[l], now: state.now.0[l], slope: state.slope.0[l] };
+                    }
+                    let vn = vn.0[l];
+                    let ev = if p.in_contact {
+                        0
+                    } else {
+                        p.in_contact = true;
+                        if vn < v_stick {
+                            1
+                        } else {
+                            2
+                        }
+                    };
+                    let res = if ev > 0 { resolution(&consts[k], p.i as usize, p.j as usize, vn) } else { f64::INFINITY };
+                    let rel = rel.0[l];
+                    if rel > 0.0 {
+                        let fo = lane3(&force, l);
+                        // SAFETY: as in `pair`
+                        let (fi, fj) = unsafe { (&mut *pf.at(p.i as usize), &mut *pf.at(p.j as usize)) };
+                        for d in 0..3 {
+                            fi[d] += fo[d];
+                            fj[d] -= fo[d];
+                        }
+                    }
+                    a = tally(a, (ev, rel, false, res, k));
+                }
+                a
+            };
             let span = |from: u32, to: u32| (from as usize..to as usize).fold(none, pair);
             let (bs, cs, blocked) = (&self.block_start, &self.colour_start, self.block_order.len() as u32);
+            let (bg, cg) = (&self.block_groups, &self.class_groups);
+            let block = |b: usize| if lanes { (bg[b] as usize..bg[b + 1] as usize).fold(none, group) } else { span(bs[b], bs[b + 1]) };
             let blocks = bs.len() - 1;
             let mut a = if self.parallel && blocks > 1 {
-                (0..blocks).into_par_iter().map(|b| span(bs[b], bs[b + 1])).reduce(|| none, merge)
+                (0..blocks).into_par_iter().map(block).reduce(|| none, merge)
             } else {
-                (0..blocks).map(|b| span(bs[b], bs[b + 1])).fold(none, merge)
+                (0..blocks).map(block).fold(none, merge)
             };
             for c in 0..cs.len() - 1 {
                 let (from, to) = (blocked + cs[c], blocked + cs[c + 1]);
+                let parallel = self.parallel && c < MAX_COLOURS && (to - from) as usize >= 2 * SWEEP_CHUNK;
+                let groups = cg[c] as usize..cg[c + 1] as usize;
                 a = merge(
                     a,
-                    if self.parallel && c < MAX_COLOURS && (to - from) as usize >= 2 * SWEEP_CHUNK {
-                        (from as usize..to as usize).into_par_iter().with_min_len(SWEEP_CHUNK).fold(|| none, pair).reduce(|| none, merge)
-                    } else {
-                        span(from, to)
+                    match (parallel, lanes) {
+                        (true, true) => {
+                            groups.into_par_iter().with_min_len(SWEEP_CHUNK / LANES).fold(|| none, group).reduce(|| none, merge)
+                        }
+                        (true, false) => (from as usize..to as usize)
+                            .into_par_iter()
+                            .with_min_len(SWEEP_CHUNK)
+                            .fold(|| none, pair)
+                            .reduce(|| none, merge),
+                        (false, true) => groups.fold(none, group),
+                        (false, false) => span(from, to),
                     },
                 );
             }

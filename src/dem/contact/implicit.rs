@@ -331,18 +331,41 @@ fn second_half<R: Real>(c: R, k_h: R, s: &NormalState<R>, dt: f64) -> R {
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn normal_state(a: f64, k_h: f64, overlap: f64, prev: &NormalState, shift: bool, u_end: f64, f: f64, k_n: f64, dt: f64) -> NormalState {
+    normal_state_of(a, k_h, overlap, prev, shift, u_end, f, k_n, dt)
+}
+
+/// [`pow15`] for one pair or several side by side.
+#[inline(always)]
+pub fn pow15_of<R: Real>(overlap: R) -> R {
+    let zero = R::splat(0.0);
+    R::select(overlap.gt(zero), overlap * overlap.sqrt(), zero)
+}
+
+/// [`normal_state`] for one pair (`R` = `f64`) or several side by side (`R` =
+/// [`Lanes`]: each lane the scalar result to the bit).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn normal_state_of<R: Real>(
+    a: f64,
+    k_h: R,
+    overlap: R,
+    prev: &NormalState<R>,
+    shift: bool,
+    u_end: R,
+    f: R,
+    k_n: R,
+    dt: f64,
+) -> NormalState<R> {
+    let zero = R::splat(0.0);
     let last = if shift { prev.now } else { prev.last };
-    if overlap <= 0.0 {
-        return NormalState { last, now: NOT_STEPPED, slope: 0.0 };
-    }
     let sd = overlap.sqrt();
-    let mut s = NormalState { last, now: overlap * sd, slope: 1.5 * sd };
-    let c = 2.0 / 3.0 * k_h * a;
-    let du = dt * (u_end + k_n * (0.5 * dt * f - second_half(c, k_h, &s, dt)));
-    if du.abs() > 1e-12 * overlap {
-        s.slope = (pow15(overlap + du) - s.now) / du;
-    }
-    s
+    let mut s = NormalState { last, now: overlap * sd, slope: R::splat(1.5) * sd };
+    let c = R::splat(2.0 / 3.0) * k_h * R::splat(a);
+    let du = R::splat(dt) * (u_end + k_n * (R::splat(0.5 * dt) * f - second_half(c, k_h, &s, dt)));
+    s.slope = R::select(du.abs().gt(R::splat(1e-12) * overlap), (pow15_of(overlap + du) - s.now) / du, s.slope);
+    // (apart: not stepped)
+    let apart = overlap.le(zero);
+    NormalState { last, now: R::select(apart, R::splat(NOT_STEPPED), s.now), slope: R::select(apart, zero, s.slope) }
 }
 
 /// The sweep's part of the normal dissipation A v_n √δ of Eq. 25 for one pair

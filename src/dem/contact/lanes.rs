@@ -26,6 +26,7 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     type Mask: Copy + std::ops::BitAnd<Output = Self::Mask> + std::ops::BitOr<Output = Self::Mask> + std::ops::Not<Output = Self::Mask>;
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
+    fn abs(self) -> Self;
     /// `f64::max` in every lane.
     fn max(self, o: Self) -> Self;
     /// `f64::min` in every lane.
@@ -48,6 +49,10 @@ impl Real for f64 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
@@ -186,6 +191,10 @@ impl Real for Lanes {
         Lanes(self.0.map(f64::sqrt))
     }
     #[inline(always)]
+    fn abs(self) -> Self {
+        Lanes(self.0.map(f64::abs))
+    }
+    #[inline(always)]
     fn max(self, o: Self) -> Self {
         self.zip(o, f64::max)
     }
@@ -271,6 +280,7 @@ mod tests {
             assert_eq!((a * b).0[l].to_bits(), (x * y).to_bits());
             assert_eq!((a / b).0[l].to_bits(), (x / y).to_bits());
             assert_eq!((-a).0[l].to_bits(), (-x).to_bits());
+            assert_eq!(b.abs().0[l].to_bits(), y.abs().to_bits());
             assert_eq!(a.max(b).0[l].to_bits(), x.max(y).to_bits());
             assert_eq!(a.min(b).0[l].to_bits(), x.min(y).to_bits());
             assert_eq!(a.gt(b).0[l], x > y);

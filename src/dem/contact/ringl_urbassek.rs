@@ -246,8 +246,15 @@ impl PairConstants {
 /// E/(1−ν²) √r_red (δ^{3/2} + A v_n √δ)), with the pair's constants.
 #[inline]
 pub fn normal_force_with(law: &ContactLaw, k: &PairConstants, overlap: f64, v_n: f64) -> f64 {
+    normal_force_of(law, k.f_adh(law), k.k_hertz(law), overlap, v_n)
+}
+
+/// [`normal_force_with`] from F_adh and k_h = (2/3) E/(1−ν²) √r_red, for one
+/// pair or several side by side (`super::lanes`).
+#[inline(always)]
+pub fn normal_force_of<R: super::lanes::Real>(law: &ContactLaw, f_adh: R, k_h: R, overlap: R, v_n: R) -> R {
     let sd = overlap.sqrt();
-    k.f_adh(law) - (k.k_hertz(law) * (overlap * sd + law.dissipation * v_n * sd)).max(0.0)
+    f_adh - (k_h * (overlap * sd + R::splat(law.dissipation) * v_n * sd)).max(R::splat(0.0))
 }
 
 /// Eqs. 24–29 for a pair already known to overlap, `d_vec` = x_j − x_i with
