@@ -1543,12 +1543,7 @@ impl Dem {
             };
             if pass > 0 {
                 // the pair's impulses of the pass before, taken back
-                let back = Impulses {
-                    linear: before.linear.map(|c| -c),
-                    angular_i: before.angular_i.map(|c| -c),
-                    angular_j: before.angular_j.map(|c| -c),
-                };
-                back.apply(&mut bi, &mut bj);
+                before.negated().apply(&mut bi, &mut bj);
                 if on_clump {
                     to_clump(&before, -1.0);
                 }
