@@ -1613,7 +1613,7 @@ impl Dem {
             let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
             let overlap = r_sum - d;
             let touching = overlap.gt(zero);
-            let solved = LaneMask(gathered) & d.ne(zero) & (touching | LaneMask([path; LANES]));
+            let solved = LaneMask::from_bools(gathered) & d.ne(zero) & (touching | LaneMask::from_bools([path; LANES]));
             let n = unit_normal(d_vec, d);
             if path {
                 let u = (bi.v[0] - bj.v[0]) * n[0] + (bi.v[1] - bj.v[1]) * n[1] + (bi.v[2] - bj.v[2]) * n[2];
@@ -1632,13 +1632,13 @@ impl Dem {
             imp.apply(&mut bi, &mut bj);
             let mut yielding = 0;
             for (l, k) in (from..to).enumerate() {
-                if !solved.0[l] {
+                if !solved.lane(l) {
                     continue;
                 }
                 let (i, j) = (pairs[k].i as usize, pairs[k].j as usize);
                 // SAFETY: as in the gather
                 let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
-                if !touching.0[l] {
+                if !touching.lane(l) {
                     (*vi, *vj) = (lane3(&vi_normal, l), lane3(&vj_normal, l));
                     continue;
                 }
@@ -1652,7 +1652,7 @@ impl Dem {
                         angular_j: lane3(&imp.angular_j, l),
                     };
                 }
-                let any = y.sliding.0[l] || y.twisting.0[l] || y.rolling.0[l];
+                let any = y.sliding.lane(l) || y.twisting.lane(l) || y.rolling.lane(l);
                 if any && !yielded.is_empty() {
                     yielded[k].store(true, std::sync::atomic::Ordering::Relaxed);
                 }

@@ -5,10 +5,21 @@ use dustball::cli::exit_on_error;
 #[allow(unused_imports)]
 use std::time::Instant;
 
-pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
+pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[String], thread_counts: &[usize]) {
     use dustball::dem::contact::ringl_urbassek::ContactLaw;
     use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
     use dustball::dem::system::{Dem, Grains};
+    const KEYS: [&str; 3] = ["draconid96-build-order", "draconid96", "close-packed-ball"];
+    for c in only {
+        if !KEYS.contains(&c.as_str()) {
+            eprintln!("error: --cases {c}: not a case (allowed: {})", KEYS.join(", "));
+            std::process::exit(2);
+        }
+    }
+    if let Some(t) = thread_counts.iter().find(|&&t| t == 0) {
+        eprintln!("error: --threads {t}: must be at least 1");
+        std::process::exit(2);
+    }
     let law = ContactLaw::new(cfg);
     let air = exit_on_error(dustball::atmosphere::AtmosphereTable::new(&cfg.atmosphere));
     let rho_a = air.density(cfg.trajectory.initial_height_m);
@@ -64,8 +75,11 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
         (format!("{scene}, Morton order"), "draconid96", &loose),
         ("close-packed ball".to_string(), "close-packed-ball", &dense),
     ] {
+        if !only.is_empty() && !only.iter().any(|c| c == key) {
+            continue;
+        }
         let mut base = 0.0;
-        for threads in [1, 2] {
+        for &threads in thread_counts {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
             let mut wall = f64::INFINITY;
             let mut contacts_per_grain = 0.0;
@@ -89,10 +103,10 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize) {
             }
             let flight = dt * steps as f64 / wall;
             println!(
-                "| {name} | {} | {contacts_per_grain:.2} | {threads} | {steps} | {wall:.3} | {rate:.3e} | {:.3e} (speed-up {:.2}) | {:.3} |",
+                "| {name} | {} | {contacts_per_grain:.2} | {threads} | {steps} | {wall:.3} | {rate:.3e} | {:.3e} (speed-up {}) | {:.3} |",
                 g.len(),
                 rate / threads as f64,
-                rate / base,
+                if base > 0.0 { format!("{:.2}", rate / base) } else { "n/a: no 1-thread run".to_string() },
                 flight * 1e6
             );
             cases.push(serde_json::json!({

@@ -64,6 +64,13 @@ enum What {
         /// Runs per case; the fastest is reported (the machine's timings scatter by ±20%).
         #[arg(long, default_value_t = 3)]
         repeat: usize,
+        /// The cases to run, by their JSON name (draconid96-build-order,
+        /// draconid96, close-packed-ball); all of them by default.
+        #[arg(long, value_delimiter = ',')]
+        cases: Vec<String>,
+        /// The thread counts to run each case with.
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+        threads: Vec<usize>,
     },
     /// The checks of the DEM time step against dt (docs/validation.md): the
     /// sticking speed of two 50 µm grains, restitution at 0.3, 1, 3 and 10 m/s,
@@ -143,7 +150,7 @@ fn main() {
         What::Ablation { repeat } => ablation::ablation(&cfg, &args.common.run_dir, repeat),
         What::AblationAccuracy { reference, rtol } => ablation::ablation_accuracy(&cfg, &reference, &rtol),
         What::Fit { observed } => fit::fit(&cfg, &args.common.run_dir, observed),
-        What::Dem { steps, repeat } => dem::dem_bench(&cfg, steps, repeat),
+        What::Dem { steps, repeat, cases, threads } => dem::dem_bench(&cfg, steps, repeat, &cases, &threads),
         What::DemTimestep { time_step_s } => dem::dem_timestep_bench(&cfg, &time_step_s),
         What::CollideTimestep { time_step_s } => dem::collide_timestep(&cfg, time_step_s),
         What::Flow { height_m, molecules, reference } => flow::flow_bench(&cfg, height_m, &molecules, reference),

@@ -733,7 +733,7 @@ mod tests {
                 assert_eq!(bits(lane3(&imp.linear, q)), bits(is.linear), "round {round} lane {q}");
                 assert_eq!(bits(lane3(&imp.angular_i, q)), bits(is.angular_i), "round {round} lane {q}");
                 assert_eq!(bits(lane3(&imp.angular_j, q)), bits(is.angular_j), "round {round} lane {q}");
-                assert_eq!((y.sliding.0[q], y.twisting.0[q], y.rolling.0[q]), (ys.sliding, ys.twisting, ys.rolling));
+                assert_eq!((y.sliding.lane(q), y.twisting.lane(q), y.rolling.lane(q)), (ys.sliding, ys.twisting, ys.rolling));
                 let js = normal_damper(l.dissipation, k.k_hertz(&l), s, *u, bi.inv_mass + bj.inv_mass, dt);
                 assert_eq!(jn.0[q].to_bits(), js.to_bits(), "round {round} lane {q}");
                 checked[0] += ys.sliding as usize;

@@ -7,7 +7,10 @@
 //! one pair at a time, the sweep waits on that chain. Pairs that share no
 //! grain can be solved together (their result does not depend on their
 //! order), so the sweep takes them [`LANES`] at a time: the chains run side by
-//! side, and the compiler can put the lanes into vector registers.
+//! side, and the compiler can put the lanes into vector registers. Eight lanes
+//! are two AVX2 registers per number: two independent chains interleaved,
+//! which fills the window that one register's chain leaves idle (measured
+//! faster than four lanes, docs/benchmarks.md).
 //!
 //! The kernels are written once, generic over [`Real`]: every lane performs
 //! exactly the operations of the scalar kernel, in the same order, and a
@@ -17,8 +20,8 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Pairs side by side in the sweep.
-pub const LANES: usize = 4;
+/// Pairs side by side in the sweep and the force loop.
+pub const LANES: usize = 8;
 
 /// A number the kernels compute in: `f64`, or one `f64` per lane.
 pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
@@ -97,13 +100,27 @@ impl Real for f64 {
 #[repr(align(32))]
 pub struct Lanes(pub [f64; LANES]);
 
-/// One `bool` per lane.
+/// One truth value per lane, as a vector comparison leaves it: every bit of a
+/// lane set (true) or clear (false), so that comparisons, `&`, `|`, `!` and
+/// [`Real::select`] stay in vector registers (a `bool` per lane made every
+/// comparison leave them and every select come back: a fifth of the sweep).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct LaneMask(pub [bool; LANES]);
+#[repr(align(32))]
+pub struct LaneMask([u64; LANES]);
 
 impl LaneMask {
+    #[inline(always)]
+    pub fn from_bools(b: [bool; LANES]) -> Self {
+        LaneMask(b.map(|x| (x as u64).wrapping_neg()))
+    }
+    /// Lane `l`.
+    #[inline(always)]
+    pub fn lane(self, l: usize) -> bool {
+        self.0[l] != 0
+    }
+    #[inline(always)]
     pub fn any(self) -> bool {
-        self.0.iter().any(|&b| b)
+        self.0.iter().fold(0, |a, &b| a | b) != 0
     }
 }
 
@@ -141,7 +158,7 @@ macro_rules! mask_binary {
             type Output = LaneMask;
             #[inline(always)]
             fn $f(self, o: LaneMask) -> LaneMask {
-                let mut r = [false; LANES];
+                let mut r = [0; LANES];
                 for l in 0..LANES {
                     r[l] = self.0[l] $op o.0[l];
                 }
@@ -172,9 +189,9 @@ impl Lanes {
     }
     #[inline(always)]
     fn test(self, o: Lanes, f: impl Fn(f64, f64) -> bool) -> LaneMask {
-        let mut r = [false; LANES];
+        let mut r = [0; LANES];
         for l in 0..LANES {
-            r[l] = f(self.0[l], o.0[l]);
+            r[l] = (f(self.0[l], o.0[l]) as u64).wrapping_neg();
         }
         LaneMask(r)
     }
@@ -226,7 +243,8 @@ impl Real for Lanes {
     fn select(m: LaneMask, a: Self, b: Self) -> Self {
         let mut r = [0.0; LANES];
         for l in 0..LANES {
-            r[l] = if m.0[l] { a.0[l] } else { b.0[l] };
+            // the bits of a where m, of b elsewhere: what `if m { a } else { b }` gives
+            r[l] = f64::from_bits((a.0[l].to_bits() & m.0[l]) | (b.0[l].to_bits() & !m.0[l]));
         }
         Lanes(r)
     }
@@ -271,22 +289,36 @@ mod tests {
 
     #[test]
     fn every_lane_operation_is_the_scalar_one() {
+        // the same bits; a NaN only as a NaN (its sign is not specified; a NaN
+        // in a used lane stops the DEM anyway)
+        #[track_caller]
+        fn same(a: f64, b: f64) {
+            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{a:e} against {b:e}");
+        }
         let a = Lanes([1.5, -2.0, 0.0, f64::INFINITY, 1.0, 2.0, 3.0, 4.0][..LANES].try_into().unwrap());
         let b = Lanes([0.25, 3.0, -0.0, 2.0, -1.0, 2.0, f64::NAN, 0.5][..LANES].try_into().unwrap());
+        let (a, b) = std::hint::black_box((a, b));
         for l in 0..LANES {
-            let (x, y) = (a.0[l], b.0[l]);
-            assert_eq!((a + b).0[l].to_bits(), (x + y).to_bits());
-            assert_eq!((a - b).0[l].to_bits(), (x - y).to_bits());
-            assert_eq!((a * b).0[l].to_bits(), (x * y).to_bits());
-            assert_eq!((a / b).0[l].to_bits(), (x / y).to_bits());
-            assert_eq!((-a).0[l].to_bits(), (-x).to_bits());
-            assert_eq!(b.abs().0[l].to_bits(), y.abs().to_bits());
-            assert_eq!(a.max(b).0[l].to_bits(), x.max(y).to_bits());
-            assert_eq!(a.min(b).0[l].to_bits(), x.min(y).to_bits());
-            assert_eq!(a.gt(b).0[l], x > y);
-            assert_eq!(a.le(b).0[l], x <= y);
-            assert_eq!(a.ne(b).0[l], x != y);
-            assert_eq!(Lanes::select(a.gt(b), a, b).0[l].to_bits(), if x > y { x } else { y }.to_bits());
+            // (black boxes: both sides at run time, as in the kernels; a constant folded at
+            // compile time may pick the other zero of min(0, -0))
+            let (x, y) = std::hint::black_box((a.0[l], b.0[l]));
+            same((a + b).0[l], x + y);
+            same((a - b).0[l], x - y);
+            same((a * b).0[l], x * y);
+            same((a / b).0[l], x / y);
+            same((-a).0[l], -x);
+            same(b.abs().0[l], y.abs());
+            same(a.max(b).0[l], x.max(y));
+            same(a.min(b).0[l], x.min(y));
+            assert_eq!(a.gt(b).lane(l), x > y);
+            assert_eq!(a.le(b).lane(l), x <= y);
+            assert_eq!(a.ne(b).lane(l), x != y);
+            assert_eq!(a.ge(b).lane(l), x >= y);
+            assert_eq!(a.lt(b).lane(l), x < y);
+            assert_eq!((a.gt(b) & a.ne(b)).lane(l), a.gt(b).lane(l) && a.ne(b).lane(l));
+            assert_eq!((a.gt(b) | a.lt(b)).lane(l), a.gt(b).lane(l) || a.lt(b).lane(l));
+            assert_eq!((!a.gt(b)).lane(l), !a.gt(b).lane(l));
+            same(Lanes::select(a.gt(b), a, b).0[l], if x > y { x } else { y });
         }
         assert_eq!(Lanes::splat(9.0).sqrt(), Lanes::splat(3.0));
         assert!(a.gt(b).any() && !a.gt(Lanes::splat(f64::INFINITY)).any());
