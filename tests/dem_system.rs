@@ -121,6 +121,37 @@ fn the_dem_step_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
 }
 
 #[test]
+fn a_run_that_joins_the_half_kicks_gives_the_step_by_step_result_to_the_bit() {
+    // `Dem::run` gives a step's second half kick in the next step's first pass over
+    // the grains; one `step` at a time gives it at the step's end: the same
+    // operations, so the same bits, through breaking and new bonds, at one and two
+    // damper sweeps, and over runs of 1, 9 (ending on a checked step), 10 and 580 steps
+    for sweeps in [1, 2] {
+        let mut g = small_aggregate(1.35e-6, 5);
+        let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
+        g = g.permuted(&order);
+        for (i, f) in g.external_force.iter_mut().enumerate() {
+            *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
+        }
+        let mut a = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
+        let mut b = Dem::new(with_sweeps(sweeps), g, 1e-8, 0.17);
+        for n in [1, 9, 10, 580] {
+            a.run(n).unwrap();
+            for _ in 0..n {
+                b.step().unwrap();
+            }
+            assert_eq!(a.counters, b.counters, "{sweeps} sweeps, after a run of {n}");
+            for (k, (x, y)) in a.grains.velocity.iter().zip(&b.grains.velocity).enumerate() {
+                assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits), "grain {k}, {sweeps} sweeps, after a run of {n}");
+            }
+            assert_eq!(a.grains, b.grains, "{sweeps} sweeps, after a run of {n}");
+            assert_eq!((a.time_s.to_bits(), a.external_work_J.to_bits()), (b.time_s.to_bits(), b.external_work_J.to_bits()));
+        }
+        assert!(a.counters.bonds_broken > 10 && a.counters.bonds_formed > 0, "too quiet a test: {:?}", a.counters);
+    }
+}
+
+#[test]
 fn storing_the_grains_in_morton_order_changes_only_the_rounding() {
     // explicit friction: every force is a function of the state, so the order of
     // the grains changes only the summation order

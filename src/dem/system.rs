@@ -272,6 +272,11 @@ pub struct Dem {
     /// Work done by the external forces so far (J).
     pub external_work_J: f64,
     energy_prev: Option<(f64, f64)>,
+    /// Set by [`Dem::run`] for a step whose second half kick may wait for the
+    /// next step's first (one pass over the grains instead of two).
+    defer_kick: bool,
+    /// The time step of a second half kick left for the next step's first kick.
+    kick_due: Option<f64>,
     pairs: Vec<PairEntry>,
     consts: Vec<PairConstants>,
     out: Vec<PairOut>,
@@ -532,6 +537,22 @@ fn d2(a: &V3, b: &V3) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
 }
 
+/// The second half kick of the implicit step for one grain: the force and the
+/// moment over `h`/2, and half of the step's friction impulse (`dv`, `dw`),
+/// which the synchronised velocity carries (module docs).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn second_half_kick(h: f64, f: &V3, t: &V3, inv_mass: f64, inv_inertia: f64, dv: &V3, dw: &V3, v: &mut V3, w: &mut V3) {
+    for d in 0..3 {
+        v[d] += 0.5 * h * f[d] * inv_mass;
+        w[d] += 0.5 * h * t[d] * inv_inertia;
+    }
+    for d in 0..3 {
+        v[d] += 0.5 * dv[d];
+        w[d] += 0.5 * dw[d];
+    }
+}
+
 /// Chunk length of the parallel loops.
 const CHUNK: usize = 2048;
 /// Least pairs per task of the friction sweep.
@@ -553,6 +574,8 @@ impl Dem {
             time_s: 0.0,
             external_work_J: 0.0,
             energy_prev: None,
+            defer_kick: false,
+            kick_due: None,
             pairs: vec![],
             consts: vec![],
             out: vec![],
@@ -1138,6 +1161,12 @@ impl Dem {
         self.counters.bonds -= broken.min(self.counters.bonds);
         let t1 = std::time::Instant::now();
         self.timers.pairs_s += (t1 - t0).as_secs_f64();
+        if implicit && kick_dt.is_some() && self.defer_kick {
+            // the second half kick goes into the next step's first (`Dem::run`); the
+            // moments are the external ones, which `torque` holds already
+            self.kick_due = kick_dt;
+            return;
+        }
         // per grain (explicit friction), its pairs in (i, j) order: the same sums whatever the thread count
         let (out, out_tj, ais, ai, aj, ajs) = (&self.out, &self.out_torque_j, &self.as_i_start, &self.as_i, &self.as_j, &self.as_j_start);
         let (fdv, fdw) = (&self.fric_dv, &self.fric_dw);
@@ -1165,15 +1194,12 @@ impl Dem {
                 }
             }
             if let Some(dt) = kick_dt {
-                for d in 0..3 {
-                    v[d] += 0.5 * dt * f[d] * im[i];
-                    w[d] += 0.5 * dt * t[d] * ii[i];
-                }
                 if implicit {
-                    // the synchronised velocity carries half of the step's friction impulse
+                    second_half_kick(dt, f, t, im[i], ii[i], &fdv[i], &fdw[i], v, w);
+                } else {
                     for d in 0..3 {
-                        v[d] += 0.5 * fdv[i][d];
-                        w[d] += 0.5 * fdw[i][d];
+                        v[d] += 0.5 * dt * f[d] * im[i];
+                        w[d] += 0.5 * dt * t[d] * ii[i];
                     }
                 }
             }
@@ -1316,13 +1342,22 @@ impl Dem {
         let parallel = self.parallel;
         // 1. half kick, less the half of the last friction impulse that the velocity carries
         // (a clump: its half kick, its grains' velocities from it)
+        if !self.clumps.is_empty() {
+            self.flush_kick();
+        }
         self.clump_kick(0.5 * dt);
         {
             let (force, torque) = (&self.force, &self.torque);
             let g = &mut self.grains;
-            let (im, ii) = (&g.inv_mass, &g.inv_inertia);
+            let (im, ii, te) = (&g.inv_mass, &g.inv_inertia, &g.external_torque);
+            let due = self.kick_due.take();
             // the velocities before the sweep go into fric_dv/dw: the sweep's change is taken at the drift
             let kick = |i: usize, (((v, w), dv), dw): (((&mut V3, &mut V3), &mut V3), &mut V3)| {
+                if let Some(h) = due {
+                    // the last step's second half kick, left for this pass by `Dem::run`: the
+                    // operations of `compute_forces`' per-grain pass, in its order
+                    second_half_kick(h, &force[i], &te[i], im[i], ii[i], dv, dw, v, w);
+                }
                 for k in 0..3 {
                     v[k] += 0.5 * dt * force[i][k] * im[i] - 0.5 * dv[k];
                     w[k] += 0.5 * dt * torque[i][k] * ii[i] - 0.5 * dw[k];
@@ -1801,6 +1836,7 @@ impl Dem {
         self.counters.steps += 1;
         self.dissolve_woken();
         if let Some((steps, i, j)) = self.unresolved.take() {
+            self.flush_kick();
             let g = &self.grains;
             let (a, b) = (i as usize, j as usize);
             let rel = [0, 1, 2].map(|k| g.velocity[a][k] - g.velocity[b][k]);
@@ -1826,9 +1862,42 @@ impl Dem {
 
     /// `steps` steps (the stability checks also run after the last one).
     pub fn run(&mut self, steps: u64) -> Result<()> {
-        for _ in 0..steps {
-            self.step()?;
+        for n in 0..steps {
+            // A step's second half kick can go into the next step's first kick, one
+            // pass over the grains instead of two with the same operations (the same
+            // bits): not after the run's last step or a checked step (the velocities
+            // are read then), nor with clumps (their kicks come between).
+            self.defer_kick = self.law.implicit_friction()
+                && self.clumps.is_empty()
+                && n + 1 < steps
+                && !(self.counters.steps + 1).is_multiple_of(self.check_interval);
+            let r = self.step();
+            self.defer_kick = false;
+            if r.is_err() {
+                self.flush_kick();
+            }
+            r?;
         }
         self.check()
+    }
+
+    /// A second half kick left for the next step (`Dem::run`), given now.
+    fn flush_kick(&mut self) {
+        if let Some(h) = self.kick_due.take() {
+            let g = &mut self.grains;
+            for i in 0..g.len() {
+                second_half_kick(
+                    h,
+                    &self.force[i],
+                    &g.external_torque[i],
+                    g.inv_mass[i],
+                    g.inv_inertia[i],
+                    &self.fric_dv[i],
+                    &self.fric_dw[i],
+                    &mut g.velocity[i],
+                    &mut g.angular_velocity[i],
+                );
+            }
+        }
     }
 }
