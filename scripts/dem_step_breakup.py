@@ -35,30 +35,38 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
 OUT = ROOT / "runs" / os.environ.get("DUSTBALL_BREAKUP_DIR", "dem_step_breakup")
 SCHEMES = {
+    # (since 2026-12-22, eleventh session: 1.25e-8 s while no pair approaches fast, dem.quiet_step_factor)
     "default (implicit, path, 1e-8 s)": ['coupling.mechanics="dem"'],
-    "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=1e-9",
+    # the default before the quiet step: every step 1e-8 s
+    "fixed (implicit, path, 1e-8 s, no quiet step)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1"],
+    "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9",
                                      "coupling.dem_steps_per_transient_step=5000"],
     # the default scheme at the paper's step: what the step alone changes
-    "fine (implicit, path, 1e-9 s)": ['coupling.mechanics="dem"', "dem.time_step_s=1e-9", "coupling.dem_steps_per_transient_step=5000"],
-    "half (implicit, path, 5e-9 s)": ['coupling.mechanics="dem"', "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
+    "fine (implicit, path, 1e-9 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9", "coupling.dem_steps_per_transient_step=5000"],
+    "half (implicit, path, 5e-9 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
     # the paper's explicit dampers at 2e-9 s: is the deficit the step's or the implicit dampers'?
-    "explicit2 (explicit, 2e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.time_step_s=2e-9",
+    "explicit2 (explicit, 2e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=2e-9",
                                      "coupling.dem_steps_per_transient_step=2500"],
     # the default step with a symmetric Gauss–Seidel damper sweep (forward, then reverse)
     "sgs (implicit, path, 2 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2"],
     "sgs4 (implicit, path, 4 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4"],
-    "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.time_step_s=2e-8",
+    "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                         "coupling.dem_steps_per_transient_step=250"],
     # is the 2e-8 s deficit the sweeps' convergence (the coupling dt η/m doubles)?
-    "sgs4at2 (implicit, path, 4 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4", "dem.time_step_s=2e-8",
+    "sgs4at2 (implicit, path, 4 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                            "coupling.dem_steps_per_transient_step=250"],
-    "sgs8at2 (implicit, path, 8 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=8", "dem.time_step_s=2e-8",
+    "sgs8at2 (implicit, path, 8 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=8", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                            "coupling.dem_steps_per_transient_step=250"],
     # issue 16: the flow's noise in the DEM phase (a quarter of the scene's molecules per solution)
     "m4 (implicit, path, 1e-8 s, 1/4 of the molecules)": ['coupling.mechanics="dem"', "flow.molecules=12500"],
-    "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
+    # one sweep between the default step and 2e-8 s (issue 14, eleventh session: an adaptive step?)
+    "fwd125 (implicit, path, 1 damper sweep, 1.25e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1.25e-8",
+                                                            "coupling.dem_steps_per_transient_step=400"],
+    "fwd15 (implicit, path, 1 damper sweep, 1.5e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1.5e-8",
+                                                          "coupling.dem_steps_per_transient_step=333"],
+    "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
     # the default before the path dissipation (issue 14, fifth session)
-    "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.time_step_s=5e-9",
+    "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9",
                                                 "coupling.dem_steps_per_transient_step=1000"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": ['coupling.mechanics="partial-rigid"'],

@@ -515,3 +515,50 @@ fn more_damper_sweeps_make_the_step_less_dependent_on_the_pair_order() {
     assert!(one > 1e-3, "one sweep should depend on the order: {one:e}");
     assert!(two < 0.85 * one && eight < 0.2 * one, "{one:e} {two:e} {eight:e}");
 }
+
+/// Two grains 2 µm apart (within the skin) closing at `speed` (m/s).
+fn closing_pair(speed: f64) -> Grains {
+    let r = 25e-6;
+    let mut g = Grains::new(vec![[0.0; 3], [2.0 * r + 2e-6, 0.0, 0.0]], vec![r, r], 3000.0);
+    g.velocity[0] = [0.5 * speed, 0.0, 0.0];
+    g.velocity[1] = [-0.5 * speed, 0.0, 0.0];
+    g
+}
+
+#[test]
+fn the_quiet_step_is_taken_only_while_no_pair_approaches_fast() {
+    let law = law();
+    assert_eq!(law.quiet_step_factor, 1.25, "the default of dem.quiet_step_factor");
+    // at rest, or closing slowly: 400 steps' flight in 320 steps of 1.25e-8 s
+    for speed in [0.0, 0.3] {
+        let mut dem = Dem::new(law, closing_pair(speed), 1e-8, 0.17);
+        assert_eq!(dem.run_quiet(400).unwrap(), 320, "closing at {speed} m/s");
+        assert!((dem.time_s / 4e-6 - 1.0).abs() < 1e-12, "the flight covered: {} s", dem.time_s);
+        assert_eq!(dem.time_step_s, 1e-8, "the step is left as it was");
+    }
+    // closing at 10 m/s: the step stays 1e-8 s, and the impact is resolved there,
+    // which at 1.25e-8 s it is not (the DEM refuses the impact)
+    let mut dem = Dem::new(law, closing_pair(10.0), 1e-8, 0.17);
+    assert_eq!(dem.run_quiet(400).unwrap(), 400);
+    assert!((dem.time_s / 4e-6 - 1.0).abs() < 1e-12);
+    let mut long = Dem::new(law, closing_pair(10.0), 1.25e-8, 0.17);
+    let e = long.run(320).unwrap_err().to_string();
+    assert!(e.contains("collide at") && e.contains("reduce dem.time_step_s"), "{e}");
+    // the factor 1 keeps the step fixed; so does explicit friction
+    let fixed = ContactLaw { quiet_step_factor: 1.0, ..law };
+    assert_eq!(Dem::new(fixed, closing_pair(0.0), 1e-8, 0.17).run_quiet(400).unwrap(), 400);
+    let explicit = ContactLaw { friction_integration: dustball::config::FrictionIntegration::Explicit, ..law };
+    assert_eq!(Dem::new(explicit, closing_pair(0.0), 1e-9, 0.17).run_quiet(40).unwrap(), 40);
+}
+
+#[test]
+fn the_speed_the_quiet_step_allows_is_a_third_of_what_it_resolves() {
+    // 1.25e-8 s resolves a head-on impact of two 25 µm grains up to ~5-6 m/s in 3.5
+    // steps to the deepest overlap: quiet below a third of that, not above
+    let law = law();
+    let quiet = |speed: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(1.25e-8);
+    assert!(quiet(1.0) && quiet(1.5));
+    assert!(!quiet(2.5) && !quiet(10.0));
+    // pairs that part are never fast
+    assert!(quiet(-10.0));
+}

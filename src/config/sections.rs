@@ -417,6 +417,16 @@ pub struct Dem {
     /// symmetric Gauss–Seidel step, which removes the order dependence of one
     /// sweep (docs/model.md, "The damper sweep: one pass or symmetric"). 1 to 8.
     pub damper_sweeps: u32,
+    /// The DEM's step while nothing is fast, as a multiple of `time_step_s` (–),
+    /// implicit friction only. Each transient step of the coupled stage covers
+    /// the same flight time; it is taken in steps of `quiet_step_factor ×
+    /// time_step_s` when no pair within the neighbour lists approaches faster
+    /// than a third of the speed such a step resolves (3.5 steps to the deepest
+    /// overlap of a Hertz impact), else in steps of `time_step_s`. Default 1.25:
+    /// the break-up and two-grain checks at 1.25e-8 s stay within their
+    /// tolerances (docs/validation.md, "The quiet step"); 1 keeps the step fixed
+    /// (reference runs). 1 to 4.
+    pub quiet_step_factor: f64,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -461,6 +471,7 @@ impl Default for Dem {
             friction_integration: FrictionIntegration::Implicit,
             normal_dissipation: NormalDissipation::Path,
             damper_sweeps: 1,
+            quiet_step_factor: 1.25,
         }
     }
 }

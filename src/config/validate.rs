@@ -229,6 +229,9 @@ impl Config {
         if !(1..=8).contains(&d.damper_sweeps) {
             return Err(Error::value("dem.damper_sweeps", d.damper_sweeps, "must be 1 to 8"));
         }
+        if !(1.0..=4.0).contains(&d.quiet_step_factor) {
+            return Err(Error::value("dem.quiet_step_factor", num(d.quiet_step_factor), "must be a number from 1 to 4 (1: a fixed step)"));
+        }
 
         if let Some(t0) = self.thermal.initial_temperature_K {
             positive("thermal.initial_temperature_K", t0)?;

@@ -1881,6 +1881,60 @@ impl Dem {
         self.check()
     }
 
+    /// `base_steps` steps' worth of flight (`base_steps × time_step_s`), in
+    /// steps of `quiet_step_factor × time_step_s` where nothing is fast
+    /// (implicit friction; docs/model.md, "The quiet step"): no pair of the
+    /// neighbour lists approaches at a third of the speed that the longer step
+    /// would resolve in [`min_collision_steps`] steps to the deepest overlap. The
+    /// same flight time either way (the longer step shortened to divide it);
+    /// `time_step_s` is left as it was. Returns the steps taken.
+    pub fn run_quiet(&mut self, base_steps: u64) -> Result<u64> {
+        let (base, factor) = (self.time_step_s, self.law.quiet_step_factor);
+        let long_steps = (base_steps as f64 / factor).ceil() as u64;
+        if !(self.law.implicit_friction() && factor > 1.0 && long_steps < base_steps && self.quiet(base * factor)) {
+            self.run(base_steps)?;
+            return Ok(base_steps);
+        }
+        self.time_step_s = base * base_steps as f64 / long_steps as f64;
+        let r = self.run(long_steps);
+        let quiet_dt = std::mem::replace(&mut self.time_step_s, base);
+        match r {
+            Err(Error::Numerical(m)) => Err(Error::Numerical(format!(
+                "{m} (a quiet step of {quiet_dt:e} s: dem.quiet_step_factor = 1 keeps every step at dem.time_step_s)"
+            ))),
+            r => r.map(|_| long_steps),
+        }
+    }
+
+    /// Whether every pair of the neighbour lists that approaches, at three times
+    /// its approach speed, would still meet [`min_collision_steps`] at step `dt`.
+    pub fn quiet(&self, dt: f64) -> bool {
+        let (g, law, need) = (&self.grains, &self.law, min_collision_steps(&self.law));
+        let fast = |k: usize| -> bool {
+            let p = &self.pairs[k];
+            let (i, j) = (p.i as usize, p.j as usize);
+            let (xi, xj) = (&g.position[i], &g.position[j]);
+            let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+            let d = norm(d_vec);
+            let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
+            let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
+            let inv = g.inv_mass[i] + g.inv_mass[j];
+            if vn.is_nan() {
+                // (a zero distance: not quiet)
+                return true;
+            }
+            if vn <= 0.0 || inv <= 0.0 {
+                // parting, or at rest relative to each other
+                return false;
+            }
+            // the steps to the deepest overlap of a Hertz impact (as `compute_forces`)
+            let v = 3.0 * vn;
+            (5.0 * v * v / (4.0 * inv * self.consts[k].k_hertz(law))).powf(0.4) / (v * dt) < need
+        };
+        let n = self.pairs.len();
+        !if self.parallel { (0..n).into_par_iter().with_min_len(CHUNK).any(fast) } else { (0..n).any(fast) }
+    }
+
     /// A second half kick left for the next step (`Dem::run`), given now.
     fn flush_kick(&mut self) {
         if let Some(h) = self.kick_due.take() {

@@ -83,11 +83,13 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
             let mut wall = f64::INFINITY;
             let mut contacts_per_grain = 0.0;
+            let mut taken = steps;
             for _ in 0..repeat.max(1) {
                 let mut dem = Dem::new(law, g.clone(), cfg.dem.time_step_s, 0.17);
                 contacts_per_grain = 2.0 * dem.counters.bonds as f64 / g.len() as f64;
                 let t0 = Instant::now();
-                exit_on_error(pool.install(|| dem.run(steps)));
+                // the coupled stage's steps: longer where nothing is fast (dem.quiet_step_factor)
+                taken = exit_on_error(pool.install(|| dem.run_quiet(steps)));
                 let w = t0.elapsed().as_secs_f64();
                 eprintln!(
                     "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; timers {}",
@@ -97,7 +99,8 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
                 );
                 wall = wall.min(w);
             }
-            let rate = g.len() as f64 * steps as f64 / wall;
+            // grain-steps of the steps taken; the flight is that of `steps` steps of dt
+            let rate = g.len() as f64 * taken as f64 / wall;
             if threads == 1 {
                 base = rate;
             }
@@ -111,7 +114,7 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
             );
             cases.push(serde_json::json!({
                 "name": key, "grains": g.len(), "contacts_per_grain": contacts_per_grain, "threads": threads,
-                "time_step_s": dt, "friction_integration": format!("{:?}", cfg.dem.friction_integration),
+                "time_step_s": dt * steps as f64 / taken as f64, "base_time_step_s": dt, "steps_taken": taken, "friction_integration": format!("{:?}", cfg.dem.friction_integration),
                 "steps": steps, "wall_s": wall, "grain_steps_per_s": rate, "flight_s_per_wall_s": flight,
             }));
         }

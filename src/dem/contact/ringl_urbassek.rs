@@ -40,6 +40,9 @@ pub struct ContactLaw {
     pub normal_dissipation: crate::config::NormalDissipation,
     /// Gauss–Seidel sweeps of the implicit dampers per step (`dem.damper_sweeps`).
     pub damper_sweeps: u32,
+    /// The step while nothing is fast, as a multiple of the DEM's step
+    /// (`dem.quiet_step_factor`; `Dem::run_quiet`).
+    pub quiet_step_factor: f64,
 }
 
 impl ContactLaw {
@@ -57,6 +60,7 @@ impl ContactLaw {
             friction_integration: cfg.dem.friction_integration,
             normal_dissipation: cfg.dem.normal_dissipation,
             damper_sweeps: cfg.dem.damper_sweeps,
+            quiet_step_factor: cfg.dem.quiet_step_factor,
         }
     }
 

@@ -472,7 +472,7 @@ impl Mechanics for IslandMotion {
                     d.inv_inertia[a] = grains.inv_inertia[i];
                 }
             }
-            dem.run(self.steps)?;
+            dem.run_quiet(self.steps)?;
             let d = &dem.grains;
             for (a, &i) in self.awake.iter().enumerate() {
                 grains.position[i] = d.position[a];

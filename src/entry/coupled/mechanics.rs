@@ -151,7 +151,7 @@ impl Mechanics for DemMotion {
         grains.external_force = loads;
         std::mem::swap(&mut self.dem.grains, grains);
         self.previous = self.dem.counters;
-        let r = self.dem.run(self.steps);
+        let r = self.dem.run_quiet(self.steps).map(|_| ());
         if r.is_ok() {
             self.contacts = self.dem.contacts();
         }
