@@ -495,6 +495,40 @@ fn a_killed_dem_run_resumes_to_the_same_result() {
     assert!(String::from_utf8_lossy(&st.stderr).contains("entry_checkpoint.bin"));
 }
 
+/// A DEM phase without renewals still reaches a boundary, and so a
+/// checkpoint, every `coupling.dem_boundary_interval_s` of flight (the flow
+/// rescaled there, not solved), and a run killed between them resumes bit for
+/// bit.
+#[test]
+fn a_dem_phase_without_renewals_reaches_its_boundaries_at_the_interval_and_resumes() {
+    let quiet_flow = [
+        "--set",
+        "coupling.displacement_std_threshold_m=1",
+        "--set",
+        "coupling.density_change=1",
+        "--set",
+        "coupling.speed_change=1",
+        "--set",
+        "coupling.rotation_angle_deg=360",
+        "--set",
+        "coupling.temperature_change=10",
+        "--set",
+        "coupling.dem_boundary_interval_s=2e-5",
+    ];
+    let killed = killed_run_resumes_to_the_same_result("dem-interval", &quiet_flow);
+    let h = table(&killed.join("entry_history.parquet"));
+    let col = |name: &str| h.iter().find(|(n, _)| n == name).unwrap().1.clone();
+    let (solutions, rescalings, time) = (col("flow_solutions"), col("flow_rescalings"), col("time_s"));
+    assert_eq!(*solutions.last().unwrap(), 1.0, "no renewal should have solved the flow again");
+    // 3e-4 s of DEM at one boundary per 2e-5 s
+    assert!(
+        *rescalings.last().unwrap() >= 12.0,
+        "boundaries at the interval: {} rescalings in {} s",
+        rescalings.last().unwrap(),
+        time.last().unwrap()
+    );
+}
+
 /// The default mechanics' path, the rigid body, resumes bit for bit too.
 #[test]
 fn a_killed_rigid_run_resumes_to_the_same_result() {

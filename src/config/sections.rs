@@ -559,6 +559,15 @@ pub struct Coupling {
     /// Rms change of the grains' distances to the centre of mass since the last view factors that asks
     /// for new ones (m). Default 20e-6.
     pub view_factor_deformation_m: f64,
+    /// Longest flight in the DEM between two boundaries (s): a transient of
+    /// the DEM phase ends after it even if no renewal condition asks for a new
+    /// flow solution, so that the canonical state, and with it a checkpoint
+    /// (`entry.checkpoint_interval_s`), comes at least this often. The
+    /// boundary rescales the flow (exact for an unchanged shape) and rebuilds
+    /// the DEM from the grains (docs/model.md, "Boundaries in the DEM phase").
+    /// Default 1e-3 (5–8 minutes of wall time for draconid96 on 2 cores); 0:
+    /// only at the renewal conditions.
+    pub dem_boundary_interval_s: f64,
     /// `"partial-rigid"`: settled, isolated fragments fly as rigid clusters
     /// and locked bonded sets inside the DEM as rigid clumps (true), or only
     /// lone grains leave the DEM, flown ballistic (false: exact for the
@@ -600,6 +609,7 @@ impl Default for Coupling {
             rigid_max_interval_s: 0.1,
             rigid_max_deformation_m: Some(10e-6),
             view_factor_deformation_m: 20e-6,
+            dem_boundary_interval_s: 1e-3,
             partial_rigid_clusters: true,
             partial_rigid_min_clump_grains: 20,
             partial_rigid_load_change: 0.1,

@@ -260,6 +260,7 @@ impl Config {
         }
         within("coupling.rigid_max_yielding_fraction", c.rigid_max_yielding_fraction, 0.0, 1.0, true, true)?;
         positive("coupling.view_factor_deformation_m", c.view_factor_deformation_m)?;
+        non_negative("coupling.dem_boundary_interval_s", c.dem_boundary_interval_s)?;
         if c.partial_rigid_min_clump_grains < 2 {
             return Err(Error::value(
                 "coupling.partial_rigid_min_clump_grains",

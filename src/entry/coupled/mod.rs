@@ -178,6 +178,8 @@ fn transient(setup: &Setup, state: &mut State, timer: &mut Timer, hooks: &mut Ho
     let load_k = state.flow.load_factors();
     let dt = if rigid { cfg.coupling.transient_step_s } else { cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s };
     let mut heat_pending = 0.0;
+    // (a transient starts at a boundary, also when resumed: checkpoints are written there)
+    let start_s = state.time_s;
     loop {
         let (loads, a_aero) = loads(setup, state, &labels, load_k.0);
         timer.stamp(Stage::Loads, &mut state.wall);
@@ -212,7 +214,7 @@ fn transient(setup: &Setup, state: &mut State, timer: &mut Timer, hooks: &mut Ho
         }
         timer.stamp(Stage::Output, &mut state.wall);
 
-        let ends = transient_ends(setup, state, &*mech, sizes.len(), h, &fs_now);
+        let ends = transient_ends(setup, state, &*mech, sizes.len(), h, &fs_now, start_s);
         timer.stamp(Stage::Bookkeeping, &mut state.wall);
         if let Some(solve) = ends {
             if heat_pending > 0.0 {
@@ -349,7 +351,15 @@ fn record(
 /// next boundary must solve the flow again (the geometry or the gas
 /// temperature changed), not only rescale it (docs/model.md, the renewal
 /// conditions of Sect. 4.2.4 and ours).
-fn transient_ends(setup: &Setup, state: &mut State, mech: &dyn Mechanics, fragments: usize, h: f64, fs_now: &FreeStream) -> Option<bool> {
+fn transient_ends(
+    setup: &Setup,
+    state: &mut State,
+    mech: &dyn Mechanics,
+    fragments: usize,
+    h: f64,
+    fs_now: &FreeStream,
+    start_s: f64,
+) -> Option<bool> {
     let cfg = &setup.cfg;
     let flow = &mut state.flow;
     let v = state.frame.velocity_m_s;
@@ -371,7 +381,10 @@ fn transient_ends(setup: &Setup, state: &mut State, mech: &dyn Mechanics, fragme
     let budget = !mech.rigid() && cfg.entry.max_dem_time_s.is_some_and(|t| state.dem_time_s >= t);
     // the DEM may hand back to the rigid body once the creep has died down
     let settled = setup.policy.settled(setup, mech, fragments);
-    (reason.is_some() || temperature || turned || out_of_domain || ablated || low || budget || settled)
+    // a boundary at least every `coupling.dem_boundary_interval_s` of DEM flight (for the checkpoints)
+    let interval = cfg.coupling.dem_boundary_interval_s;
+    let long = !mech.rigid() && interval > 0.0 && state.time_s - start_s >= interval * (1.0 - 1e-9);
+    (reason.is_some() || temperature || turned || out_of_domain || ablated || low || budget || settled || long)
         .then_some(matches!(reason, Some(Renewal::Displacement { .. })) || temperature || turned)
 }
 

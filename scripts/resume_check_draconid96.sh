@@ -1,0 +1,37 @@
+#!/bin/bash
+# Issue 16: the checkpoint and resume on draconid96's DEM phase. A 50 µs window
+# of the DEM at 123 km (all 35,728 grains; 100 view-factor rays and 2e5
+# molecules to keep it to a minute) run whole, and run again killed (SIGKILL)
+# 14 s in and resumed; the two runs' entry_history.parquet and
+# separated.parquet must be equal, wall times aside. The DEM phase reaches a
+# boundary (where checkpoints are written) every coupling.dem_boundary_interval_s
+# of flight, here 1e-5 s, and a checkpoint every 3 s of wall time.
+# Usage: bash scripts/resume_check_draconid96.sh   (after cargo build --release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+S=(--set trajectory.initial_height_m=123e3 --set entry.max_dem_time_s=5e-5 --set radiation.rays_per_grain=100
+   --set flow.molecules=200000 --set 'coupling.mechanics="dem"' --set entry.checkpoint_interval_s=3
+   --set coupling.dem_boundary_interval_s=1e-5)
+mkdir -p runs/resume_d96
+[ -f runs/resume_d96/aggregate.parquet ] || target/release/dustball-aggregate --scene draconid96 --run-dir runs/resume_d96 > /dev/null
+for d in whole killed; do rm -rf runs/resume_d96/$d; mkdir -p runs/resume_d96/$d; cp runs/resume_d96/aggregate.parquet runs/resume_d96/$d/; done
+target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/whole "${S[@]}" > runs/resume_d96/whole.log 2>&1
+target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/killed "${S[@]}" > runs/resume_d96/killed.log 2>&1 &
+pid=$!
+sleep 14
+kill -9 $pid 2> /dev/null && echo "killed 14 s in" || { echo "the run ended before it was killed: lengthen it"; exit 1; }
+wait $pid 2> /dev/null || true
+[ -f runs/resume_d96/killed/entry_checkpoint.bin ] || { echo "no checkpoint within 14 s"; exit 1; }
+target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/killed "${S[@]}" --resume > runs/resume_d96/resumed.log 2>&1
+grep -q '"resumed": true' runs/resume_d96/resumed.log
+.venv/bin/python - <<'PY'
+import polars as pl, sys
+bad = 0
+for f in ["entry_history.parquet", "separated.parquet"]:
+    a, b = (pl.read_parquet(f"runs/resume_d96/{d}/{f}") for d in ("whole", "killed"))
+    cols = [c for c in a.columns if not c.startswith("wall_")]
+    same = a.select(cols).equals(b.select(cols))
+    print(f, a.shape, "equal" if same else "DIFFERENT")
+    bad += not same
+sys.exit(bad)
+PY
