@@ -85,14 +85,16 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
             let mut contacts_per_grain = 0.0;
             let mut taken = steps;
             for _ in 0..repeat.max(1) {
+                let t_new = Instant::now();
                 let mut dem = Dem::new(law, g.clone(), cfg.dem.time_step_s, 0.17);
+                let built_s = t_new.elapsed().as_secs_f64();
                 contacts_per_grain = 2.0 * dem.counters.bonds as f64 / g.len() as f64;
                 let t0 = Instant::now();
                 // the coupled stage's steps: longer where nothing is fast (dem.quiet_step_factor)
                 taken = exit_on_error(pool.install(|| dem.run_quiet(steps)));
                 let w = t0.elapsed().as_secs_f64();
                 eprintln!(
-                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; timers {}",
+                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; built in {built_s:.3} s; timers {}",
                     dem.pair_count(),
                     dem.counters.bonds,
                     serde_json::to_string(&dem.timers).expect("json")
