@@ -537,6 +537,14 @@ fn d2(a: &V3, b: &V3) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
 }
 
+/// The steps of `dt` a head-on impact at `vn` (m/s) takes to its deepest
+/// overlap, δ_max / (v_n dt) with δ_max = (5 m_red v_n² / (4 k_h))^{2/5} of an
+/// elastic Hertz impact; `inv_mass_sum` = 1/m_i + 1/m_j = 1/m_red.
+#[inline]
+fn steps_to_deepest_overlap(vn: f64, inv_mass_sum: f64, k_h: f64, dt: f64) -> f64 {
+    (5.0 * vn * vn / (4.0 * inv_mass_sum * k_h)).powf(0.4) / (vn * dt)
+}
+
 /// The second half kick of the implicit step for one grain: the force and the
 /// moment over `h`/2, and half of the step's friction impulse (`dv`, `dw`),
 /// which the synchronised velocity carries (module docs).
@@ -848,12 +856,11 @@ impl Dem {
         let path = law.path_dissipation();
         let v_pred = &self.v_pred;
         let v_stick = self.sticking_speed_m_s;
-        // a new contact is resolved by about δ_max / (v_n dt) steps to its deepest
-        // overlap, δ_max of an elastic Hertz impact: (5 m_red v_n² / (4 k_h))^(2/5)
+        // a new contact is resolved by about this many steps to its deepest overlap
         let resolution = |k: &PairConstants, i: usize, j: usize, vn: f64| -> f64 {
             let inv = g.inv_mass[i] + g.inv_mass[j];
             match kick_dt {
-                Some(dt) if vn > 0.0 && inv > 0.0 => (5.0 * vn * vn / (4.0 * inv * k.k_hertz(law))).powf(0.4) / (vn * dt),
+                Some(dt) if vn > 0.0 && inv > 0.0 => steps_to_deepest_overlap(vn, inv, k.k_hertz(law), dt),
                 _ => f64::INFINITY,
             }
         };
@@ -1927,9 +1934,7 @@ impl Dem {
                 // parting, or at rest relative to each other
                 return false;
             }
-            // the steps to the deepest overlap of a Hertz impact (as `compute_forces`)
-            let v = 3.0 * vn;
-            (5.0 * v * v / (4.0 * inv * self.consts[k].k_hertz(law))).powf(0.4) / (v * dt) < need
+            steps_to_deepest_overlap(3.0 * vn, inv, self.consts[k].k_hertz(law), dt) < need
         };
         let n = self.pairs.len();
         !if self.parallel { (0..n).into_par_iter().with_min_len(CHUNK).any(fast) } else { (0..n).any(fast) }
