@@ -102,8 +102,8 @@ pub struct Lanes(pub [f64; LANES]);
 
 /// One truth value per lane, as a vector comparison leaves it: every bit of a
 /// lane set (true) or clear (false), so that comparisons, `&`, `|`, `!` and
-/// [`Real::select`] stay in vector registers (a `bool` per lane made every
-/// comparison leave them and every select come back: a fifth of the sweep).
+/// [`Real::select`] can stay in vector registers (measured against a `bool`
+/// per lane: no faster by itself, docs/benchmarks.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[repr(align(32))]
 pub struct LaneMask([u64; LANES]);
