@@ -253,6 +253,33 @@ struct PairOut {
     torque_i: V3,
 }
 
+/// One lane group's per-pair numbers that change only with the neighbour
+/// list (and the damper factors with the step), lane by lane: the sweep and the
+/// force loop load each as one vector instead of filling it lane by lane.
+/// Lanes past the group's pairs hold harmless values and are never written back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GroupPack {
+    r_sum: Lanes,
+    k_h: Lanes,
+    r_red: Lanes,
+    f_adh: Lanes,
+    lever_i: Lanes,
+    sliding: Lanes,
+    rotation: Lanes,
+}
+
+impl GroupPack {
+    const EMPTY: GroupPack = GroupPack {
+        r_sum: Lanes([0.5; LANES]),
+        k_h: Lanes([1.0; LANES]),
+        r_red: Lanes([1e-5; LANES]),
+        f_adh: Lanes([0.0; LANES]),
+        lever_i: Lanes([0.5; LANES]),
+        sliding: Lanes([0.0; LANES]),
+        rotation: Lanes([0.0; LANES]),
+    };
+}
+
 /// The DEM of a set of grains.
 pub struct Dem {
     pub law: ContactLaw,
@@ -315,6 +342,8 @@ pub struct Dem {
     /// starts (and the number of pairs last), and each block's and colour
     /// class's first group (and their number last).
     group_start: Vec<u32>,
+    /// Each lane group's constants, lane by lane (the damper factors for `damper_dt`).
+    packs: Vec<GroupPack>,
     block_groups: Vec<u32>,
     class_groups: Vec<u32>,
     /// The lane groups side by side in the sweep and the force loop (else one
@@ -607,6 +636,7 @@ impl Dem {
             colour_order: vec![],
             colour_start: vec![0],
             group_start: vec![],
+            packs: vec![],
             block_groups: vec![0],
             class_groups: vec![0],
             lanes: true,
@@ -831,6 +861,20 @@ impl Dem {
         self.as_i = as_i;
         self.as_j = as_j;
         self.consts = pairs.iter().map(|p| PairConstants::new(g.radius[p.i as usize], g.radius[p.j as usize])).collect();
+        self.packs.clear();
+        if self.law.implicit_friction() {
+            let law = &self.law;
+            for w in self.group_start.windows(2) {
+                let mut pack = GroupPack::EMPTY;
+                for (l, k) in (w[0] as usize..w[1] as usize).enumerate() {
+                    let c = &self.consts[k];
+                    pack.r_sum.0[l] = pairs[k].r_sum;
+                    pack.k_h.0[l] = c.k_hertz(law);
+                    (pack.r_red.0[l], pack.f_adh.0[l], pack.lever_i.0[l]) = (c.r_red, c.f_adh(law), c.lever_i);
+                }
+                self.packs.push(pack);
+            }
+        }
         if self.track_yield {
             let was: std::collections::HashSet<(u32, u32)> = self.yielded_pairs().into_iter().collect();
             self.pair_yielded = pairs.iter().map(|p| std::sync::atomic::AtomicBool::new(was.contains(&(p.i, p.j)))).collect();
@@ -1005,7 +1049,8 @@ impl Dem {
             // forces, states and events are those of `pair` to the bit; a pair apart,
             // or any pair of a system with rigid clumps, goes through `pair`.
             let gs = &self.group_start;
-            let lanes = self.lanes && wake.is_empty() && gs.last() == Some(&(self.pairs.len() as u32));
+            let packs = &self.packs;
+            let lanes = self.lanes && wake.is_empty() && gs.last() == Some(&(self.pairs.len() as u32)) && packs.len() + 1 == gs.len();
             let group = |mut a: Acc, gr: usize| -> Acc {
                 let (from, to) = (gs[gr] as usize, gs[gr + 1] as usize);
                 if !lanes || to - from == 1 {
@@ -1015,8 +1060,9 @@ impl Dem {
                 let mut touching = [false; LANES];
                 let mut d_vec = [splat(1.0), splat(0.0), splat(0.0)];
                 let mut v_rel = [splat(0.0); 3];
-                let (mut dd, mut r_sum, mut r_red, mut k_n) = (splat(1.0), splat(2.0), splat(1.0), splat(0.0));
-                let (mut f_adh, mut k_h) = (splat(0.0), splat(0.0));
+                let (mut dd, mut k_n) = (splat(1.0), splat(0.0));
+                let pack = &packs[gr];
+                let (r_sum, r_red, f_adh, k_h) = (pack.r_sum, pack.r_red, pack.f_adh, pack.k_h);
                 let mut ns = NormalState { last: splat(NOT_STEPPED), now: splat(NOT_STEPPED), slope: splat(0.0) };
                 for (l, k) in (from..to).enumerate() {
                     // SAFETY: as in `pair` (read only here)
@@ -1032,10 +1078,8 @@ impl Dem {
                     set_lane3(&mut d_vec, l, dv);
                     let (vi, vj) = (&v_pred[i], &v_pred[j]);
                     set_lane3(&mut v_rel, l, [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]);
-                    let c = &consts[k];
-                    (dd.0[l], r_sum.0[l], r_red.0[l]) = (ddl, p.r_sum, c.r_red);
+                    dd.0[l] = ddl;
                     k_n.0[l] = g.inv_mass[i] + g.inv_mass[j];
-                    (f_adh.0[l], k_h.0[l]) = (c.f_adh(law), c.k_hertz(law));
                     // SAFETY: as in `pair`
                     let s = unsafe { &*pn.at(k) };
                     (ns.last.0[l], ns.now.0[l], ns.slope.0[l]) = (s.last, s.now, s.slope);
@@ -1491,6 +1535,11 @@ impl Dem {
                     )
                 })
                 .collect();
+            for (pack, w) in self.packs.iter_mut().zip(self.group_start.windows(2)) {
+                for (l, k) in (w[0] as usize..w[1] as usize).enumerate() {
+                    (pack.sliding.0[l], pack.rotation.0[l]) = (self.dampers[k].sliding, self.dampers[k].rotation);
+                }
+            }
             self.damper_dt = dt;
         }
         let law = &self.law;
@@ -1607,17 +1656,18 @@ impl Dem {
         // The same as `relax` for the pairs `from..to` of one lane group (they share
         // no grain), side by side: every lane does the scalar operations (module
         // `lanes`), so the results are those of `relax` to the bit.
-        let relax_lanes = |from: usize, to: usize| -> u64 {
+        let packs = &self.packs;
+        let relax_lanes = |gr: usize, from: usize, to: usize| -> u64 {
             let splat = Lanes::splat;
+            let pack = &packs[gr];
             // lanes without a pair to solve keep harmless values and are not written back
             let mut gathered = [false; LANES];
             let mut before = Impulses::<Lanes>::default();
             let (mut bi, mut bj) = (Body::<Lanes>::default(), Body::<Lanes>::default());
             let mut d_vec = [splat(1.0), splat(0.0), splat(0.0)];
-            let mut r_sum = splat(0.5);
+            let (r_sum, k_h) = (pack.r_sum, pack.k_h);
             let mut ns = NormalState { last: splat(NOT_STEPPED), now: splat(NOT_STEPPED), slope: splat(0.0) };
-            let mut k_h = splat(1.0);
-            let mut pair = DamperPair { r_red: splat(1e-5), lever_i: splat(0.5), sliding: splat(0.0), rotation: splat(0.0) };
+            let pair = DamperPair { r_red: pack.r_red, lever_i: pack.lever_i, sliding: pack.sliding, rotation: pack.rotation };
             for (l, k) in (from..to).enumerate() {
                 if store {
                     // SAFETY: each pair is solved once per pass, by one task
@@ -1635,7 +1685,6 @@ impl Dem {
                 gathered[l] = true;
                 let (i, j) = (p.i as usize, p.j as usize);
                 set_lane3(&mut d_vec, l, [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]]);
-                r_sum.0[l] = p.r_sum;
                 // SAFETY: the grains of a lane group are the only ones read or written
                 // by this task now (as in `relax`), and no two lanes share one
                 let (vi, wi, vj, wj) = unsafe { (&*pv.at(i), &*pw.at(i), &*pv.at(j), &*pw.at(j)) };
@@ -1646,10 +1695,6 @@ impl Dem {
                 (bi.inv_mass.0[l], bi.inv_inertia.0[l], bj.inv_mass.0[l], bj.inv_inertia.0[l]) = (im[i], ii[i], im[j], ii[j]);
                 let s = &normal[k];
                 (ns.last.0[l], ns.now.0[l], ns.slope.0[l]) = (s.last, s.now, s.slope);
-                let c = &consts[k];
-                k_h.0[l] = c.k_hertz(law);
-                (pair.r_red.0[l], pair.lever_i.0[l]) = (c.r_red, c.lever_i);
-                (pair.sliding.0[l], pair.rotation.0[l]) = (dampers[k].sliding, dampers[k].rotation);
             }
             let zero = splat(0.0);
             let d = (d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2]).sqrt();
@@ -1704,11 +1749,11 @@ impl Dem {
         };
         // a lane group: side by side, or one pair at a time (clumps, or a group of one)
         let gs = &self.group_start;
-        let lanes = self.lanes && !clumped && gs.last() == Some(&(pairs.len() as u32));
+        let lanes = self.lanes && !clumped && gs.last() == Some(&(pairs.len() as u32)) && packs.len() + 1 == gs.len();
         let group = |g: usize| -> u64 {
             let (from, to) = (gs[g] as usize, gs[g + 1] as usize);
             if lanes && to - from > 1 {
-                relax_lanes(from, to)
+                relax_lanes(g, from, to)
             } else {
                 (from as u32..to as u32).map(relax).sum::<u64>()
             }
