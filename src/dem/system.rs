@@ -1096,9 +1096,11 @@ impl Dem {
                 let f = f_n / d;
                 let force = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
                 let rel = overlap / r_red;
+                // the group's tally in registers (`tally`'s rules: its result does not
+                // depend on the order), then the pairs apart through `pair`
+                let (mut events, mut worst, mut least) = ([0u64; 3], (0.0f64, usize::MAX), (f64::INFINITY, usize::MAX));
                 for (l, k) in (from..to).enumerate() {
                     if !touching[l] {
-                        a = pair(a, k);
                         continue;
                     }
                     // SAFETY: as in `pair`
@@ -1128,7 +1130,21 @@ impl Dem {
                             fj[d] -= fo[d];
                         }
                     }
-                    a = tally(a, (ev, rel, false, res, k));
+                    if ev > 0 {
+                        events[ev as usize - 1] += 1;
+                    }
+                    if rel > worst.0 || (rel == worst.0 && k < worst.1) {
+                        worst = (rel, k);
+                    }
+                    if res < least.0 || (res == least.0 && k < least.1) {
+                        least = (res, k);
+                    }
+                }
+                a = merge(a, ([events[0], events[1], events[2], 0], worst.0, worst.1, least.0, least.1));
+                for (l, k) in (from..to).enumerate() {
+                    if !touching[l] {
+                        a = pair(a, k);
+                    }
                 }
                 a
             };
