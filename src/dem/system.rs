@@ -592,8 +592,10 @@ fn second_half_kick(h: f64, f: &V3, t: &V3, inv_mass: f64, inv_inertia: f64, dv:
 
 /// Chunk length of the parallel loops.
 const CHUNK: usize = 2048;
-/// Least pairs per task of the friction sweep.
-const SWEEP_CHUNK: usize = 1024;
+/// Least pairs per task of the friction sweep and the force loop's colour
+/// classes (draconid96's pairs between blocks, 8 % of its pairs, come in eight
+/// classes of 3–1,012 pairs: at 1,024 they all ran on one thread).
+const SWEEP_CHUNK: usize = 256;
 
 impl Dem {
     pub fn new(law: ContactLaw, grains: Grains, time_step_s: f64, sticking_speed_m_s: f64) -> Self {
