@@ -190,6 +190,48 @@ fn morton_order_changes_positions_by_at_most(law: ContactLaw, tolerance: f64) {
 }
 
 #[test]
+fn the_sweep_block_size_changes_only_the_splitting() {
+    // blocks of 1,024 grains (the default) or 2,048 are two orders of the
+    // Gauss–Seidel sweep, so two splittings of one step: a breaking aggregate of
+    // ~3,600 grains in Morton order (4 or 2 blocks) keeps its bond events within
+    // 10 %, and its grains within 1 % of their largest displacement (measured:
+    // 0.28 % after 600 steps; a break-up amplifies any difference, as it does
+    // the 4e-5 of another storage order in the steady load of the test above)
+    let mut g = small_aggregate(1.35e-6, 5);
+    let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
+    g = g.permuted(&order);
+    for (i, f) in g.external_force.iter_mut().enumerate() {
+        *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
+    }
+    let start = g.position.clone();
+    let mut a = Dem::new(law(), g.clone(), 1e-8, 0.17);
+    let mut b = Dem::new(law(), g, 1e-8, 0.17);
+    a.set_sweep_block_grains(1024);
+    b.set_sweep_block_grains(2048);
+    a.run(600).unwrap();
+    b.run(600).unwrap();
+    assert!(a.counters.bonds_broken > 10, "too quiet a test: {:?}", a.counters);
+    let (ca, cb) = (a.counters.bonds_broken as f64, b.counters.bonds_broken as f64);
+    assert!((ca - cb).abs() <= 0.1 * ca.max(cb), "bonds broken {ca} against {cb}");
+    let moved =
+        start.iter().zip(&a.grains.position).map(|(s, x)| (0..3).map(|k| (x[k] - s[k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+    assert!(moved > 0.0);
+    let worst = a
+        .grains
+        .position
+        .iter()
+        .zip(&b.grains.position)
+        .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    assert!(worst > 0.0, "no difference at all: the block size did not reach the sweep");
+    assert!(worst <= 1e-2 * moved, "{worst:e} of a displacement {moved:e}");
+    eprintln!(
+        "block 1024 against 2048: bonds broken {ca} / {cb}, largest position difference {:.2e} of the largest displacement",
+        worst / moved
+    );
+}
+
+#[test]
 fn a_second_damper_sweep_leaves_an_isolated_pair_as_one_sweep_does() {
     // one pair: its own backward-Euler solve is the coupled one, so the reverse
     // pass (take back, solve again) is a fixed point: the steady creep stays F/η

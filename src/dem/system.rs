@@ -328,7 +328,7 @@ pub struct Dem {
     chunk_buf: Vec<(f64, f64)>,
     parallel: bool,
     /// The implicit friction sweep's order. Pairs whose two grains lie in one
-    /// block of `CHUNK` consecutive grains, by block (then pair index), and
+    /// block of `block_grains` consecutive grains, by block (then pair index), and
     /// where each block starts: blocks share no grain and run in parallel.
     block_order: Vec<u32>,
     block_start: Vec<u32>,
@@ -337,6 +337,8 @@ pub struct Dem {
     /// colour and is swept serially.
     colour_order: Vec<u32>,
     colour_start: Vec<u32>,
+    /// Grains per block of the sweep's order (`BLOCK`).
+    block_grains: usize,
     /// The sweep's pairs in groups of at most `LANES` consecutive pairs that
     /// share no grain, solved side by side (`lane_groups`): where each group
     /// starts (and the number of pairs last), and each block's and colour
@@ -592,6 +594,12 @@ fn second_half_kick(h: f64, f: &V3, t: &V3, inv_mass: f64, inv_inertia: f64, dv:
 
 /// Chunk length of the parallel loops.
 const CHUNK: usize = 2048;
+/// Grains per block of the damper sweep and the force loop: blocks run in
+/// parallel, so more of them balance the threads better (draconid96: 35 blocks
+/// of 1,024 grains, against 18 of 2,048, take 0.9 of the time on two threads,
+/// docs/benchmarks.md), at the price of more pairs between blocks (11 % of the
+/// pairs, against 8 %).
+const BLOCK: usize = 1024;
 /// Least pairs per task of the friction sweep and the force loop's colour
 /// classes (draconid96's pairs between blocks, 8 % of its pairs, come in eight
 /// classes of 3–1,012 pairs: at 1,024 they all ran on one thread).
@@ -639,6 +647,7 @@ impl Dem {
             colour_start: vec![0],
             group_start: vec![],
             packs: vec![],
+            block_grains: BLOCK,
             block_groups: vec![0],
             class_groups: vec![0],
             lanes: true,
@@ -733,6 +742,14 @@ impl Dem {
     }
 
     /// The damper sweep and the force loop one pair at a time instead of
+    /// Blocks of `grains` consecutive grains in the implicit sweep's order (the
+    /// default 1,024): another size is another order of the Gauss–Seidel sweep,
+    /// the same physics to its splitting error (a test); the list is rebuilt.
+    pub fn set_sweep_block_grains(&mut self, grains: usize) {
+        self.block_grains = grains.max(1);
+        self.rebuild();
+    }
+
     /// [`LANES`] pairs side by side (gives the same result to the bit).
     pub fn set_lanes(&mut self, lanes: bool) {
         self.lanes = lanes;
@@ -817,14 +834,15 @@ impl Dem {
         let mut as_i: Vec<u32> = (0..pairs.len() as u32).collect();
         if self.law.implicit_friction() {
             // Grains are stored in Morton order: most pairs lie inside one block of
-            // CHUNK grains. Within a block the pairs go colour by colour, so that
+            // `block_grains` grains. Within a block the pairs go colour by colour, so that
             // consecutive pairs rarely share a grain (each would wait for the last one's
             // result); the pairs between blocks go in colour classes.
             let ij: Vec<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
             let colour = edge_colours(n, &ij);
-            let block = |g: u32| g as usize / CHUNK;
+            let block_grains = self.block_grains;
+            let block = |g: u32| g as usize / block_grains;
             let inner = |k: usize| (block(ij[k].0) == block(ij[k].1)).then(|| block(ij[k].0));
-            let (block_order, block_start) = grouped_by_colour(&colour, n.div_ceil(CHUNK), &inner);
+            let (block_order, block_start) = grouped_by_colour(&colour, n.div_ceil(block_grains), &inner);
             let classes = colour.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
             let cross = |k: usize| (block(ij[k].0) != block(ij[k].1)).then(|| colour[k] as usize);
             let (colour_order, colour_start) = grouped_by_colour(&colour, classes, &cross);
