@@ -1116,8 +1116,10 @@ impl Dem {
                 let f = f_n / d;
                 let force = [f * d_vec[0], f * d_vec[1], f * d_vec[2]];
                 let rel = overlap / r_red;
-                // the group's tally in registers (`tally`'s rules: its result does not
-                // depend on the order), then the pairs apart through `pair`
+                // the group's tally in registers (`tally`'s rules, whose result does not
+                // depend on the order; written out: a local `Acc` through `tally` stays in
+                // memory, and the force loop took 1.2 times as long, measured), then the
+                // pairs apart through `pair`
                 let (mut events, mut worst, mut least) = ([0u64; 3], (0.0f64, usize::MAX), (f64::INFINITY, usize::MAX));
                 for (l, k) in (from..to).enumerate() {
                     if !touching[l] {
