@@ -9,6 +9,7 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
     use dustball::dem::contact::ringl_urbassek::ContactLaw;
     use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
     use dustball::dem::system::{Dem, Grains};
+    // the cases' JSON names (`--cases`), in the order they run
     const KEYS: [&str; 3] = ["draconid96-build-order", "draconid96", "close-packed-ball"];
     for c in only {
         if !KEYS.contains(&c.as_str()) {
@@ -71,9 +72,9 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
     // the scene's aggregate (draconid96 by default: the keys keep that name)
     let scene = format!("the scene's aggregate (loose, porosity {:.2})", cfg.aggregate.porosity);
     for (name, key, g) in [
-        (format!("{scene}, build order"), "draconid96-build-order", &random_order),
-        (format!("{scene}, Morton order"), "draconid96", &loose),
-        ("close-packed ball".to_string(), "close-packed-ball", &dense),
+        (format!("{scene}, build order"), KEYS[0], &random_order),
+        (format!("{scene}, Morton order"), KEYS[1], &loose),
+        ("close-packed ball".to_string(), KEYS[2], &dense),
     ] {
         if !only.is_empty() && !only.iter().any(|c| c == key) {
             continue;
