@@ -601,8 +601,8 @@ const CHUNK: usize = 2048;
 /// pairs, against 8 %).
 const BLOCK: usize = 1024;
 /// Least pairs per task of the friction sweep and the force loop's colour
-/// classes (draconid96's pairs between blocks, 8 % of its pairs, come in eight
-/// classes of 3–1,012 pairs: at 1,024 they all ran on one thread).
+/// classes: a class of twice this runs in parallel (draconid96's pairs between
+/// blocks come in eight classes of 5–1,374 pairs; at 1,024 none ran in parallel).
 const SWEEP_CHUNK: usize = 256;
 
 impl Dem {
@@ -741,7 +741,6 @@ impl Dem {
         self.parallel = parallel;
     }
 
-    /// The damper sweep and the force loop one pair at a time instead of
     /// Blocks of `grains` consecutive grains in the implicit sweep's order (the
     /// default 1,024): another size is another order of the Gauss–Seidel sweep,
     /// the same physics to its splitting error (a test); the list is rebuilt.
@@ -750,6 +749,7 @@ impl Dem {
         self.rebuild();
     }
 
+    /// The damper sweep and the force loop one pair at a time instead of
     /// [`LANES`] pairs side by side (gives the same result to the bit).
     pub fn set_lanes(&mut self, lanes: bool) {
         self.lanes = lanes;
