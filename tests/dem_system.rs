@@ -121,6 +121,45 @@ fn the_dem_step_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
 }
 
 #[test]
+fn the_kick_inside_the_sweeps_blocks_gives_the_separate_pass_result_to_the_bit() {
+    // the first half kick of each block's grains by the task that sweeps the block,
+    // just before its pairs, against a pass of its own over every grain: the same
+    // operations on each grain, so the same bits, at one and two damper sweeps, on
+    // one and two threads, through breaking and new bonds, and in runs that end on
+    // a checked step and not (the joined second half kick)
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    for sweeps in [1, 2] {
+        // (~3600 grains: four blocks of the sweep, pairs between them)
+        let mut g = small_aggregate(1.35e-6, 5);
+        let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
+        g = g.permuted(&order);
+        for (i, f) in g.external_force.iter_mut().enumerate() {
+            *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
+            g.external_torque[i] = [0.0, 1e-12 * (i % 5) as f64, 0.0];
+        }
+        let mut a = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
+        let mut b = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
+        let mut c = Dem::new(with_sweeps(sweeps), g, 1e-8, 0.17);
+        b.set_kick_in_sweep(false);
+        c.set_parallel(false);
+        for n in [1, 9, 590] {
+            pool.install(|| a.run(n)).unwrap();
+            pool.install(|| b.run(n)).unwrap();
+            c.run(n).unwrap();
+            for (x, name) in [(&b, "a pass of its own"), (&c, "serial")] {
+                assert_eq!(a.counters, x.counters, "{sweeps} sweeps, after a run of {n}, against {name}");
+                for (k, (p, q)) in a.grains.velocity.iter().zip(&x.grains.velocity).enumerate() {
+                    assert_eq!(p.map(f64::to_bits), q.map(f64::to_bits), "grain {k}, {sweeps} sweeps, run of {n}, against {name}");
+                }
+                assert_eq!(a.grains, x.grains, "{sweeps} sweeps, after a run of {n}, against {name}");
+                assert_eq!(a.external_work_J.to_bits(), x.external_work_J.to_bits());
+            }
+        }
+        assert!(a.counters.bonds_broken > 10 && a.counters.bonds_formed > 0, "too quiet a test: {:?}", a.counters);
+    }
+}
+
+#[test]
 fn a_run_that_joins_the_half_kicks_gives_the_step_by_step_result_to_the_bit() {
     // `Dem::run` gives a step's second half kick in the next step's first pass over
     // the grains; one `step` at a time gives it at the step's end: the same

@@ -351,6 +351,9 @@ pub struct Dem {
     /// The lane groups side by side in the sweep and the force loop (else one
     /// pair at a time: the same bits).
     lanes: bool,
+    /// The first half kick inside the sweep's blocks (`friction_sweep`) rather
+    /// than a pass of its own (the same bits; `set_kick_in_sweep`).
+    kick_in_sweep: bool,
     /// Each pair's backward-Euler factors, for the step `damper_dt`.
     dampers: Vec<DamperFactors>,
     damper_dt: f64,
@@ -592,6 +595,41 @@ fn second_half_kick(h: f64, f: &V3, t: &V3, inv_mass: f64, inv_inertia: f64, dv:
     }
 }
 
+/// Step 1 of the module docs for one grain: the half kick less the half of
+/// the last friction impulse that the velocity carries, after the last step's
+/// second half kick where it was left for this pass (`due`: `Dem::run`); the
+/// velocities before the sweep go into `dv`/`dw` (the sweep's change is taken
+/// at the drift).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn first_half_kick(
+    dt: f64,
+    due: Option<f64>,
+    force: &V3,
+    torque: &V3,
+    external_torque: &V3,
+    inv_mass: f64,
+    inv_inertia: f64,
+    v: &mut V3,
+    w: &mut V3,
+    dv: &mut V3,
+    dw: &mut V3,
+) {
+    if let Some(h) = due {
+        // the operations of `compute_forces`' per-grain pass, in its order
+        second_half_kick(h, force, external_torque, inv_mass, inv_inertia, dv, dw, v, w);
+    }
+    // (with the second half kick left for this pass the moments are the external
+    // ones, which `torque` holds as well: one array less to read)
+    let torque = if due.is_some() { external_torque } else { torque };
+    for k in 0..3 {
+        v[k] += 0.5 * dt * force[k] * inv_mass - 0.5 * dv[k];
+        w[k] += 0.5 * dt * torque[k] * inv_inertia - 0.5 * dw[k];
+    }
+    *dv = *v;
+    *dw = *w;
+}
+
 /// Chunk length of the parallel loops.
 const CHUNK: usize = 2048;
 /// Grains per block of the damper sweep and the force loop: blocks run in
@@ -651,6 +689,7 @@ impl Dem {
             block_groups: vec![0],
             class_groups: vec![0],
             lanes: true,
+            kick_in_sweep: true,
             fric_dv: vec![[0.0; 3]; n],
             fric_dw: vec![[0.0; 3]; n],
             v_pred: grains.velocity.clone(),
@@ -747,6 +786,12 @@ impl Dem {
     pub fn set_sweep_block_grains(&mut self, grains: usize) {
         self.block_grains = grains.max(1);
         self.rebuild();
+    }
+
+    /// The first half kick as a pass over the grains of its own instead of
+    /// inside the damper sweep's blocks (gives the same result to the bit).
+    pub fn set_kick_in_sweep(&mut self, kick_in_sweep: bool) {
+        self.kick_in_sweep = kick_in_sweep;
     }
 
     /// The damper sweep and the force loop one pair at a time instead of
@@ -1046,7 +1091,13 @@ impl Dem {
             // directly: the pairs of a block touch only that block's grains, those of a colour
             // class no common grain, so the sums need no per-pair buffer and are added in the
             // same order for any thread count.
-            self.force.copy_from_slice(&g.external_force);
+            // (each block's grains start from their external forces in the block's task,
+            // before its pairs: the pairs between blocks come after every block)
+            let (n, bgr) = (g.len(), self.block_grains);
+            let init_in_blocks = self.block_start.len() == n.div_ceil(bgr) + 1;
+            if !init_in_blocks {
+                self.force.copy_from_slice(&g.external_force);
+            }
             let (pp, pn, pf) = (Shared(self.pairs.as_mut_ptr()), Shared(self.normal.as_mut_ptr()), Shared(self.force.as_mut_ptr()));
             let consts = &self.consts;
             let pair = |a: Acc, k: usize| -> Acc {
@@ -1173,7 +1224,19 @@ impl Dem {
             let span = |from: u32, to: u32| (from as usize..to as usize).fold(none, pair);
             let (bs, cs, blocked) = (&self.block_start, &self.colour_start, self.block_order.len() as u32);
             let (bg, cg) = (&self.block_groups, &self.class_groups);
-            let block = |b: usize| if lanes { (bg[b] as usize..bg[b + 1] as usize).fold(none, group) } else { span(bs[b], bs[b + 1]) };
+            let block = |b: usize| {
+                if init_in_blocks {
+                    let grains = b * bgr..((b + 1) * bgr).min(n);
+                    // SAFETY: block b's grains are this task's alone (as for its pairs)
+                    let f = unsafe { std::slice::from_raw_parts_mut(pf.at(grains.start), grains.len()) };
+                    f.copy_from_slice(&g.external_force[grains]);
+                }
+                if lanes {
+                    (bg[b] as usize..bg[b + 1] as usize).fold(none, group)
+                } else {
+                    span(bs[b], bs[b + 1])
+                }
+            };
             let blocks = bs.len() - 1;
             let mut a = if self.parallel && blocks > 1 {
                 (0..blocks).into_par_iter().map(block).reduce(|| none, merge)
@@ -1435,24 +1498,19 @@ impl Dem {
             self.flush_kick();
         }
         self.clump_kick(0.5 * dt);
-        {
+        // without clumps the kick goes into the sweep's first pass, block by block
+        // (`friction_sweep`): a block's grains are kicked just before its pairs are
+        // swept, by the task that sweeps them, and the pairs between blocks come after
+        // every block (the same operations on each grain, so the same bits)
+        let n = self.grains.len();
+        let fused = self.kick_in_sweep && self.clumps.is_empty() && self.block_start.len() == n.div_ceil(self.block_grains) + 1;
+        let due = self.kick_due.take();
+        if !fused {
             let (force, torque) = (&self.force, &self.torque);
             let g = &mut self.grains;
             let (im, ii, te) = (&g.inv_mass, &g.inv_inertia, &g.external_torque);
-            let due = self.kick_due.take();
-            // the velocities before the sweep go into fric_dv/dw: the sweep's change is taken at the drift
             let kick = |i: usize, (((v, w), dv), dw): (((&mut V3, &mut V3), &mut V3), &mut V3)| {
-                if let Some(h) = due {
-                    // the last step's second half kick, left for this pass by `Dem::run`: the
-                    // operations of `compute_forces`' per-grain pass, in its order
-                    second_half_kick(h, &force[i], &te[i], im[i], ii[i], dv, dw, v, w);
-                }
-                for k in 0..3 {
-                    v[k] += 0.5 * dt * force[i][k] * im[i] - 0.5 * dv[k];
-                    w[k] += 0.5 * dt * torque[i][k] * ii[i] - 0.5 * dw[k];
-                }
-                *dv = *v;
-                *dw = *w;
+                first_half_kick(dt, due, &force[i], &torque[i], &te[i], im[i], ii[i], v, w, dv, dw);
             };
             if parallel {
                 g.velocity
@@ -1480,7 +1538,7 @@ impl Dem {
         self.timers.drift_s += (t_sweep - t_start).as_secs_f64();
         // 2. the dampers (a clump takes its grains' impulses)
         for pass in 0..self.law.damper_sweeps {
-            self.friction_sweep(dt, pass);
+            self.friction_sweep(dt, pass, (fused && pass == 0).then_some(due));
         }
         self.clump_impulses();
         let t_drift = std::time::Instant::now();
@@ -1554,7 +1612,11 @@ impl Dem {
     /// takes back the pair's impulses of the pass before and solves it again
     /// (one symmetric Gauss–Seidel step of the coupled backward-Euler system for
     /// two passes; an isolated pair is a fixed point).
-    fn friction_sweep(&mut self, dt: f64, pass: u32) {
+    ///
+    /// `kick` (`Some(due)`, pass 0 without clumps): each block's grains take
+    /// their first half kick (`first_half_kick` with `due`) by the block's task
+    /// before its pairs are swept.
+    fn friction_sweep(&mut self, dt: f64, pass: u32, kick: Option<Option<f64>>) {
         if self.damper_dt != dt || self.dampers.len() != self.pairs.len() {
             let (g, law) = (&self.grains, &self.law);
             self.dampers = self
@@ -1589,6 +1651,18 @@ impl Dem {
         let g = &mut self.grains;
         let (x, im, ii) = (&g.position, &g.inv_mass, &g.inv_inertia);
         let (pv, pw) = (GrainPtr(g.velocity.as_mut_ptr()), GrainPtr(g.angular_velocity.as_mut_ptr()));
+        let (pdv, pdw) = (GrainPtr(self.fric_dv.as_mut_ptr()), GrainPtr(self.fric_dw.as_mut_ptr()));
+        let (force, torque, te, n_grains, block_grains) = (&self.force, &self.torque, &g.external_torque, g.len(), self.block_grains);
+        let kick_block = |b: usize| {
+            if let Some(due) = kick {
+                for i in b * block_grains..((b + 1) * block_grains).min(n_grains) {
+                    // SAFETY: block b's grains are this task's alone (the blocks share
+                    // no grain, and the pairs between blocks are swept after them)
+                    let (v, w, dv, dw) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pdv.at(i), &mut *pdw.at(i)) };
+                    first_half_kick(dt, due, &force[i], &torque[i], &te[i], im[i], ii[i], v, w, dv, dw);
+                }
+            }
+        };
         // a clump's grain is kinematic in the sweep (no inverse mass): it takes
         // the impulse into `clump_dp`/`clump_dl` for its clump
         let (clump_of, clumped) = (&self.clump_of, !self.clumps.is_empty());
@@ -1799,6 +1873,7 @@ impl Dem {
         // (without lane groups, one pair per step of the sweep's order)
         let blocks = self.block_start.len() - 1;
         let block = |b: usize| {
+            kick_block(b);
             if lanes {
                 let order = self.block_groups[b] as usize..self.block_groups[b + 1] as usize;
                 return if reverse { order.rev().map(group).sum::<u64>() } else { order.map(group).sum::<u64>() };
