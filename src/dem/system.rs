@@ -220,7 +220,8 @@ pub struct Counters {
 /// Wall time spent in each part of the step (s).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Timers {
-    /// First half kick and drift.
+    /// The drift, and the first half kick where it is a pass of its own
+    /// (with clumps, or `Dem::set_kick_in_sweep(false)`).
     pub drift_s: f64,
     /// Neighbour-list rebuilds.
     pub rebuild_s: f64,
@@ -230,7 +231,8 @@ pub struct Timers {
     pub gather_s: f64,
     /// Stability checks.
     pub check_s: f64,
-    /// The implicit friction sweep.
+    /// The implicit friction sweep (with the first half kick done in its
+    /// blocks, the default without clumps).
     pub friction_s: f64,
 }
 
