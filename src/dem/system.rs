@@ -640,6 +640,11 @@ const CHUNK: usize = 2048;
 /// docs/benchmarks.md), at the price of more pairs between blocks (11 % of the
 /// pairs, against 8 %).
 const BLOCK: usize = 1024;
+/// The grains of block `b` of `block_grains` grains, of `n` grains.
+fn block_range(b: usize, block_grains: usize, n: usize) -> std::ops::Range<usize> {
+    b * block_grains..((b + 1) * block_grains).min(n)
+}
+
 /// Least pairs per task of the friction sweep and the force loop's colour
 /// classes: a class of twice this runs in parallel (draconid96's pairs between
 /// blocks come in eight classes of 5–1,374 pairs; at 1,024 none ran in parallel).
@@ -1096,7 +1101,7 @@ impl Dem {
             // (each block's grains start from their external forces in the block's task,
             // before its pairs: the pairs between blocks come after every block)
             let (n, bgr) = (g.len(), self.block_grains);
-            let init_in_blocks = self.block_start.len() == n.div_ceil(bgr) + 1;
+            let init_in_blocks = self.blocks_cover_the_grains();
             if !init_in_blocks {
                 self.force.copy_from_slice(&g.external_force);
             }
@@ -1228,7 +1233,7 @@ impl Dem {
             let (bg, cg) = (&self.block_groups, &self.class_groups);
             let block = |b: usize| {
                 if init_in_blocks {
-                    let grains = b * bgr..((b + 1) * bgr).min(n);
+                    let grains = block_range(b, bgr, n);
                     // SAFETY: block b's grains are this task's alone (as for its pairs)
                     let f = unsafe { std::slice::from_raw_parts_mut(pf.at(grains.start), grains.len()) };
                     f.copy_from_slice(&g.external_force[grains]);
@@ -1479,6 +1484,12 @@ impl Dem {
         Ok(())
     }
 
+    /// Whether the sweep's blocks (the last neighbour list's) are those of the
+    /// grains as they are: then each grain belongs to one block's task.
+    fn blocks_cover_the_grains(&self) -> bool {
+        self.block_start.len() == self.grains.len().div_ceil(self.block_grains) + 1
+    }
+
     /// One step: implicit dampers between the half kicks (module docs), or
     /// velocity Verlet with every force of the half-step velocities.
     pub fn step(&mut self) -> Result<()> {
@@ -1504,8 +1515,7 @@ impl Dem {
         // (`friction_sweep`): a block's grains are kicked just before its pairs are
         // swept, by the task that sweeps them, and the pairs between blocks come after
         // every block (the same operations on each grain, so the same bits)
-        let n = self.grains.len();
-        let fused = self.kick_in_sweep && self.clumps.is_empty() && self.block_start.len() == n.div_ceil(self.block_grains) + 1;
+        let fused = self.kick_in_sweep && self.clumps.is_empty() && self.blocks_cover_the_grains();
         let due = self.kick_due.take();
         if !fused {
             let (force, torque) = (&self.force, &self.torque);
@@ -1657,7 +1667,7 @@ impl Dem {
         let (force, torque, te, n_grains, block_grains) = (&self.force, &self.torque, &g.external_torque, g.len(), self.block_grains);
         let kick_block = |b: usize| {
             if let Some(due) = kick {
-                for i in b * block_grains..((b + 1) * block_grains).min(n_grains) {
+                for i in block_range(b, block_grains, n_grains) {
                     // SAFETY: block b's grains are this task's alone (the blocks share
                     // no grain, and the pairs between blocks are swept after them)
                     let (v, w, dv, dw) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pdv.at(i), &mut *pdw.at(i)) };
