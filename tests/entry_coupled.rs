@@ -856,7 +856,11 @@ mod partial_rigid {
     }
 
     /// While no grain sleeps (one piece whose creep grows, at 200 km), the
-    /// partial-rigid run is the DEM's bit for bit.
+    /// partial-rigid run is the DEM's bit for bit. No clump either: a
+    /// 21-grain set of this run meets the clumps' settling test by 0.1 % of
+    /// its creep in the DEM's Morton order (and did not in the grain set's
+    /// order), so clumps are kept out by their least size; they have tests
+    /// of their own.
     #[test]
     fn partial_rigid_equals_the_dem_while_nothing_sleeps() {
         let mut cfg = super::small_config(1.5e-7, 200e3);
@@ -865,6 +869,7 @@ mod partial_rigid {
         let d = super::run(&cfg);
         cfg.coupling.mechanics = dustball::config::Mechanics::PartialRigid;
         cfg.coupling.rigid_max_deformation_m = Some(1e-6);
+        cfg.coupling.partial_rigid_min_clump_grains = 100_000;
         let p = super::run(&cfg);
         assert_eq!(d.record.history.len(), p.record.history.len());
         for (a, b) in d.record.history.iter().zip(&p.record.history) {
@@ -872,5 +877,69 @@ mod partial_rigid {
             assert_eq!((b.dem_grains, b.rigid_clusters, b.ballistic_grains), (a.grains_in_domain, 0, 0));
         }
         assert_eq!(d.grains.body, p.grains.body);
+    }
+
+    /// The coupled stage's DEM stores the grains in Morton order
+    /// (`mechanics::dem_order`): a loose chain of 60 grains listed in a
+    /// shuffled order, under loads that differ grain by grain, taken by
+    /// `DemMotion` for four transient steps equals, to the bit, a bare `Dem`
+    /// made from the grains in that order and given the same loads (the
+    /// copies in and out and the contacts' indices lose nothing), and the
+    /// contacts come back in the grain set's indices. A `Dem` of the grains
+    /// in their listed order moves them the same to 1e-3 of their motion
+    /// (the same physics, another order of the damper sweep).
+    #[test]
+    fn the_dem_phase_in_morton_order_is_a_bare_dem_on_the_sorted_grains_to_the_bit() {
+        use dustball::dem::system::Dem;
+        use dustball::entry::coupled::mechanics::{canonical_contacts, dem_order};
+        let (cfg, s) = setup();
+        let d = 2.0 * R - delta_eq(&cfg);
+        // a bonded zig-zag chain, listed in a shuffled order
+        let n = 60;
+        let chain: Vec<[f64; 3]> = (0..n).map(|k| [k as f64 * d * 0.8, if k % 2 == 0 { 0.0 } else { d * 0.6 }, 0.0]).collect();
+        let listed: Vec<usize> = (0..n).map(|k| (k * 37) % n).collect();
+        let x: Vec<[f64; 3]> = listed.iter().map(|&k| chain[k]).collect();
+        let mut g = Grains::new(x, vec![R; n], cfg.material.grain_density_kg_m3);
+        let loads = |step: usize| -> Vec<[f64; 3]> {
+            (0..n).map(|i| [-1e-8 * (1.0 + (i % 7) as f64), 3e-9 * ((i + step) % 3) as f64, 1e-9 * (i % 2) as f64]).collect()
+        };
+        let order = dem_order(&g, &(0..n).collect::<Vec<_>>());
+        assert_ne!(order, (0..n).collect::<Vec<_>>(), "the test needs a reordering");
+        let mut bare = Dem::new(s.law, g.permuted(&order), cfg.dem.time_step_s, s.sticking_speed_m_s);
+        // and the DEM in the order the grains are listed in: the same physics, other rounding
+        let mut listed_order = Dem::new(s.law, g.clone(), cfg.dem.time_step_s, s.sticking_speed_m_s);
+        let g0 = g.clone();
+        let mut motion = DemMotion::new(&s, &mut g);
+        let dt = cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
+        for step in 0..4 {
+            let f = loads(step);
+            bare.grains.external_force = order.iter().map(|&i| f[i]).collect();
+            bare.run_quiet(cfg.coupling.dem_steps_per_transient_step).unwrap();
+            listed_order.grains.external_force = f.clone();
+            listed_order.run_quiet(cfg.coupling.dem_steps_per_transient_step).unwrap();
+            motion.step(&mut g, f, dt).unwrap();
+            for (k, &i) in order.iter().enumerate() {
+                assert_eq!(g.position[i], bare.grains.position[k], "step {step}, grain {i}");
+                assert_eq!(g.velocity[i], bare.grains.velocity[k], "step {step}, grain {i}");
+                assert_eq!(g.angular_velocity[i], bare.grains.angular_velocity[k], "step {step}, grain {i}");
+            }
+            assert_eq!(motion.contacts(), &canonical_contacts(bare.contacts(), &order)[..]);
+        }
+        assert_eq!(motion.dem_counters().unwrap().0, bare.counters);
+        let moved = (0..n).map(|i| (0..3).map(|k| (g.position[i][k] - g0.position[i][k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        let apart = (0..n)
+            .map(|i| (0..3).map(|k| (g.position[i][k] - listed_order.grains.position[i][k]).abs()).fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        // (1.5e-4 of it, measured: the order of the one damper sweep, whose
+        // Gauss–Seidel bias depends on it, not round-off alone)
+        assert!(moved > 1e-10 && apart < 1e-3 * moved, "the orders part by {apart:e} m of a {moved:e} m motion");
+        assert_eq!(motion.dem_counters().unwrap().0.bonds, listed_order.counters.bonds);
+        assert!(motion.contacts().len() >= n - 1, "the chain holds: {} contacts", motion.contacts().len());
+        // every contact joins grains that touch, named in the grain set's indices
+        for &(i, j, _, _) in motion.contacts() {
+            let (a, b) = (g.position[i as usize], g.position[j as usize]);
+            let dist = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            assert!(i < j && dist < 2.0 * R, "contact ({i}, {j}) at {dist:e} m");
+        }
     }
 }

@@ -37,7 +37,7 @@
 use std::collections::HashMap;
 
 use super::measure::{creep_speed, fragments};
-use super::mechanics::{Contact, Mechanics, Population};
+use super::mechanics::{canonical_contacts, dem_order, Contact, Mechanics, Population};
 use super::state::Counts;
 use super::timer::Stage;
 use super::Setup;
@@ -104,14 +104,15 @@ impl IslandMotion {
     /// The same, the DEM's error messages naming the grains by `ids` (`grain_id`).
     pub fn named(setup: &Setup, grains: &DemGrains, ids: Option<&[u32]>) -> Self {
         let cfg = &setup.cfg;
-        let awake: Vec<usize> = (0..grains.len()).collect();
+        // the DEM's order is `DemMotion`'s, so that while nothing sleeps the two DEMs are one
+        let awake = dem_order(grains, &(0..grains.len()).collect::<Vec<_>>());
         let ids: Vec<u32> = ids.map_or_else(|| (0..grains.len() as u32).collect(), |v| v.to_vec());
-        let mut dem =
-            Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s).with_grain_ids(ids.clone());
+        let dem_ids = awake.iter().map(|&i| ids[i]).collect();
+        let mut dem = Dem::new(setup.law, grains.permuted(&awake), cfg.dem.time_step_s, setup.sticking_speed_m_s).with_grain_ids(dem_ids);
         dem.clump_load_growth = cfg.coupling.partial_rigid_load_change;
         dem.clump_creep_limit_m_s = cfg.coupling.rigid_creep_speed_m_s;
         dem.clear_yielded();
-        let contacts = dem.contacts();
+        let contacts = canonical_contacts(dem.contacts(), &awake);
         let previous_bonds = contacts.iter().map(|c| (c.0, c.1)).collect();
         let c = dem.counters;
         let creep = creep_speed(grains);
@@ -160,7 +161,10 @@ impl IslandMotion {
         };
         let contacts = dem.contacts();
         let awake = &self.awake;
-        let canon = |c: &Contact| (awake[c.0 as usize] as u32, awake[c.1 as usize] as u32);
+        let canon = |c: &Contact| {
+            let (i, j) = (awake[c.0 as usize] as u32, awake[c.1 as usize] as u32);
+            (i.min(j), i.max(j))
+        };
         if self.clusters && self.law.implicit_friction() && self.awake.len() >= self.min_clump {
             let g = &dem.grains;
             let n = g.len();
@@ -332,7 +336,7 @@ impl IslandMotion {
                 continue;
             }
             let c = creep_speed(&grains.permuted(m));
-            let key = m[0];
+            let key = *m.iter().min().expect("a fragment has grains");
             creep_now.insert(key, (c, n_contacts[f]));
             if let Some(&(c_before, contacts_before)) = self.fragment_creep.get(&key) {
                 sleep[f] = c < self.creep_limit_m_s && c <= c_before && contacts_before == n_contacts[f];
@@ -364,6 +368,7 @@ impl IslandMotion {
             islands.push(Island { members: m, body, contacts });
         }
         awake.sort_unstable();
+        let awake = dem_order(grains, &awake);
         // retire the DEM, start the awake grains' one
         self.retired = self.totals();
         self.islands = islands;
@@ -378,9 +383,7 @@ impl IslandMotion {
 
     fn collect_contacts(&mut self) {
         let mut c: Vec<Contact> = match &self.dem {
-            Some(d) => {
-                d.contacts().into_iter().map(|(i, j, o, r)| (self.awake[i as usize] as u32, self.awake[j as usize] as u32, o, r)).collect()
-            }
+            Some(d) => canonical_contacts(d.contacts(), &self.awake),
             None => vec![],
         };
         for isl in &self.islands {

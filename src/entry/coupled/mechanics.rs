@@ -9,7 +9,7 @@ use super::timer::Stage;
 use super::Setup;
 use crate::config::Mechanics as Choice;
 use crate::dem::rigid::RigidBody;
-use crate::dem::system::{touching_pairs, Counters, Dem, Grains as DemGrains};
+use crate::dem::system::{spatial_order, touching_pairs, Counters, Dem, Grains as DemGrains};
 use crate::error::Result;
 use crate::geometry::vec3::V3;
 
@@ -97,10 +97,13 @@ impl Mechanics for RigidMotion {
 }
 
 /// Every grain in the DEM (`dem::system`), `coupling.dem_steps_per_transient_step`
-/// DEM steps per transient step. The DEM borrows the grain set's columns for
-/// each of its steps (swapped in and out: no copies).
+/// DEM steps per transient step. The DEM holds the grains in its own order
+/// ([`dem_order`]): each step copies the grain set into it and the motion
+/// back.
 pub struct DemMotion {
     dem: Dem,
+    /// The DEM's grain k is the grain set's grain `order[k]` ([`dem_order`]).
+    order: Vec<usize>,
     steps: u64,
     contacts: Vec<Contact>,
     start: Counters,
@@ -121,15 +124,14 @@ impl DemMotion {
     pub fn named(setup: &Setup, grains: &mut DemGrains, ids: Option<&[u32]>) -> Self {
         let cfg = &setup.cfg;
         let (creep, n) = (creep_speed(grains), grains.len());
-        let mut dem = Dem::new(setup.law, std::mem::take(grains), cfg.dem.time_step_s, setup.sticking_speed_m_s);
-        if let Some(ids) = ids {
-            dem = dem.with_grain_ids(ids.to_vec());
-        }
-        let contacts = dem.contacts();
-        std::mem::swap(&mut dem.grains, grains);
+        let order = dem_order(grains, &(0..n).collect::<Vec<_>>());
+        let ids: Vec<u32> = order.iter().map(|&i| ids.map_or(i as u32, |v| v[i])).collect();
+        let dem = Dem::new(setup.law, grains.permuted(&order), cfg.dem.time_step_s, setup.sticking_speed_m_s).with_grain_ids(ids);
+        let contacts = canonical_contacts(dem.contacts(), &order);
         let c = dem.counters;
         DemMotion {
             dem,
+            order,
             steps: cfg.coupling.dem_steps_per_transient_step,
             contacts,
             start: c,
@@ -149,13 +151,19 @@ impl Mechanics for DemMotion {
     }
     fn step(&mut self, grains: &mut DemGrains, loads: Vec<V3>, _dt: f64) -> Result<()> {
         grains.external_force = loads;
-        std::mem::swap(&mut self.dem.grains, grains);
+        // the grain set as it is (the ablation changes masses between steps), in the DEM's order
+        self.dem.grains = grains.permuted(&self.order);
         self.previous = self.dem.counters;
         let r = self.dem.run_quiet(self.steps).map(|_| ());
         if r.is_ok() {
-            self.contacts = self.dem.contacts();
+            self.contacts = canonical_contacts(self.dem.contacts(), &self.order);
         }
-        std::mem::swap(&mut self.dem.grains, grains);
+        let d = &self.dem.grains;
+        for (k, &i) in self.order.iter().enumerate() {
+            grains.position[i] = d.position[k];
+            grains.velocity[i] = d.velocity[k];
+            grains.angular_velocity[i] = d.angular_velocity[k];
+        }
         if r.is_ok() {
             self.creep_m_s = (creep_speed(grains), self.creep_m_s.0);
         }
@@ -192,6 +200,38 @@ pub fn measured_motion(grains: &DemGrains, idx: &[usize]) -> (V3, f64) {
     let sub = grains.permuted(idx);
     let rot = if sub.is_empty() { [0.0; 3] } else { RigidBody::from_grains(&sub).angular_velocity() };
     (rot, creep_speed(&sub))
+}
+
+/// The order in which a DEM stores the grains `idx` of a set: along a Morton
+/// curve of their centres on cells of twice their largest radius
+/// (`dem::system::spatial_order`), so that a grain's neighbours lie near it
+/// in memory. The grain set keeps the aggregate's order (the flow's and the
+/// view factors' random streams follow it); in that order nearly every
+/// neighbour of a grain misses the cache, and the DEM of draconid96 ran
+/// 1.4–2 times slower (docs/benchmarks.md, "The coupled stage's DEM in
+/// Morton order"). What depends on it is the DEM's round-off and the order
+/// of its damper sweep, whose one-sweep bias moves with it within the
+/// breaking aggregate's seed spread (docs/validation.md, "The DEM phase in
+/// Morton order").
+pub fn dem_order(grains: &DemGrains, idx: &[usize]) -> Vec<usize> {
+    let r_max = idx.iter().map(|&i| grains.radius[i]).fold(0.0, f64::max);
+    if !(r_max > 0.0 && r_max.is_finite()) {
+        return idx.to_vec();
+    }
+    let position: Vec<V3> = idx.iter().map(|&i| grains.position[i]).collect();
+    spatial_order(&position, 2.0 * r_max).into_iter().map(|k| idx[k]).collect()
+}
+
+/// A DEM's contacts (its own indices) in the grain set's indices, the DEM's
+/// grain k being the set's `order[k]`; each pair as (smaller, larger).
+pub fn canonical_contacts(contacts: Vec<Contact>, order: &[usize]) -> Vec<Contact> {
+    contacts
+        .into_iter()
+        .map(|(a, b, d, r)| {
+            let (i, j) = (order[a as usize] as u32, order[b as usize] as u32);
+            (i.min(j), i.max(j), d, r)
+        })
+        .collect()
 }
 
 /// The mechanics of the next transient, for the state at a boundary.
@@ -290,6 +330,9 @@ pub fn probe(setup: &Setup, state: &mut State) -> Result<bool> {
     // the loads of the transient, on every grain (the probe runs on one piece)
     let mut frame = state.frame;
     (g.external_force, _) = super::frame_loads(setup, &mut frame, &state.grains, &state.flow, |_| true, state.flow.load_factors().0);
+    // (in the grain set's order, not the DEM phase's [`dem_order`]: the probe's
+    // yielding fraction counts contacts at their caps, and a change of rounding
+    // moves it by a few contacts, enough to turn a decision near its limit)
     let mut dem = Dem::new(setup.law, g, cfg.coupling.rigid_probe_time_step_s, setup.sticking_speed_m_s);
     let c0 = dem.counters;
     // the creep at half the probe and at its end give the growth law
