@@ -565,7 +565,7 @@ pub struct Coupling {
     /// (`entry.checkpoint_interval_s`), comes at least this often. The
     /// boundary rescales the flow (exact for an unchanged shape) and rebuilds
     /// the DEM from the grains (docs/model.md, "Boundaries in the DEM phase").
-    /// Default 1e-3 (5–8 minutes of wall time for draconid96 on 2 cores); 0:
+    /// Default 1e-3 (3–4 minutes of wall time for draconid96 on 2 cores); 0:
     /// only at the renewal conditions.
     pub dem_boundary_interval_s: f64,
     /// `"partial-rigid"`: settled, isolated fragments fly as rigid clusters
