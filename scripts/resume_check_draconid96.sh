@@ -2,8 +2,10 @@
 # Issue 16: the checkpoint and resume on draconid96's DEM phase. A 50 µs window
 # of the DEM at 123 km (all 35,728 grains; 100 view-factor rays and 2e5
 # molecules to keep it to a minute) run whole, and run again killed (SIGKILL)
-# 14 s in and resumed; the two runs' entry_history.parquet and
-# separated.parquet must be equal, wall times aside. The DEM phase reaches a
+# KILL_S s in and resumed; the two runs' entry_history.parquet and
+# separated.parquet must be equal, wall times aside (KILL_S: when to kill;
+# 8 s by default since the DEM phase runs in Morton order and the whole run
+# takes 12 s on machine B; 14 s before). The DEM phase reaches a
 # boundary (where checkpoints are written) every coupling.dem_boundary_interval_s
 # of flight, here 1e-5 s, and a checkpoint every 3 s of wall time.
 # Usage: bash scripts/resume_check_draconid96.sh   (after cargo build --release)
@@ -18,10 +20,10 @@ for d in whole killed; do rm -rf runs/resume_d96/$d; mkdir -p runs/resume_d96/$d
 target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/whole "${S[@]}" > runs/resume_d96/whole.log 2>&1
 target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/killed "${S[@]}" > runs/resume_d96/killed.log 2>&1 &
 pid=$!
-sleep 14
-kill -9 $pid 2> /dev/null && echo "killed 14 s in" || { echo "the run ended before it was killed: lengthen it"; exit 1; }
+sleep "${KILL_S:-8}"
+kill -9 $pid 2> /dev/null && echo "killed ${KILL_S:-8} s in" || { echo "the run ended before it was killed: lengthen it"; exit 1; }
 wait $pid 2> /dev/null || true
-[ -f runs/resume_d96/killed/entry_checkpoint.bin ] || { echo "no checkpoint within 14 s"; exit 1; }
+[ -f runs/resume_d96/killed/entry_checkpoint.bin ] || { echo "no checkpoint within ${KILL_S:-8} s"; exit 1; }
 target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/killed "${S[@]}" --resume > runs/resume_d96/resumed.log 2>&1
 grep -q '"resumed": true' runs/resume_d96/resumed.log
 .venv/bin/python - <<'PY'
