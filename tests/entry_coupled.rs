@@ -733,7 +733,7 @@ mod partial_rigid {
         let (mut a, mut b) = (g0.clone(), g0.clone());
         let mut islands = IslandMotion::new(&s, &a);
         let pop = steps(&cfg, &mut islands, &mut a, 6);
-        let mut dem = DemMotion::new(&s, &mut b);
+        let mut dem = DemMotion::new(&s, &b);
         steps(&cfg, &mut dem, &mut b, 6);
         assert_eq!(pop[0], Population { dem_grains: 1, rigid_clusters: 1, ballistic_grains: 0 }, "{pop:?}");
         assert_eq!(*pop.last().unwrap(), Population { dem_grains: 28, rigid_clusters: 0, ballistic_grains: 0 }, "{pop:?}");
@@ -764,7 +764,7 @@ mod partial_rigid {
         let (mut a, mut b) = (g0.clone(), g0.clone());
         let mut islands = IslandMotion::new(&s, &a);
         let pop = steps(&cfg, &mut islands, &mut a, 30);
-        let mut dem = DemMotion::new(&s, &mut b);
+        let mut dem = DemMotion::new(&s, &b);
         steps(&cfg, &mut dem, &mut b, 30);
         assert!(pop.contains(&Population { dem_grains: 0, rigid_clusters: 1, ballistic_grains: 1 }), "{pop:?}");
         let asleep = pop.iter().position(|p| p.rigid_clusters == 1).unwrap();
@@ -796,7 +796,7 @@ mod partial_rigid {
         let loads = vec![[-1e-9, 2e-10, 0.0], [1e-9, 2e-10, 0.0], [0.0, 3e-10, 0.0]];
         let dt = cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
         let (mut a, mut b) = (g0.clone(), g0.clone());
-        let mut dem = DemMotion::new(&s, &mut b);
+        let mut dem = DemMotion::new(&s, &b);
         let mut slept = 0;
         let mut work = 0.0;
         for round in 0..8 {
@@ -909,7 +909,7 @@ mod partial_rigid {
         // and the DEM in the order the grains are listed in: the same physics, other rounding
         let mut listed_order = Dem::new(s.law, g.clone(), cfg.dem.time_step_s, s.sticking_speed_m_s);
         let g0 = g.clone();
-        let mut motion = DemMotion::new(&s, &mut g);
+        let mut motion = DemMotion::new(&s, &g);
         let dt = cfg.coupling.dem_steps_per_transient_step as f64 * cfg.dem.time_step_s;
         for step in 0..4 {
             let f = loads(step);

@@ -367,6 +367,7 @@ impl IslandMotion {
             let body = (m.len() > 1).then(|| RigidBody::from_grains(&sub));
             islands.push(Island { members: m, body, contacts });
         }
+        // (sorted first, so that grains of one Morton cell go by their index)
         awake.sort_unstable();
         let awake = dem_order(grains, &awake);
         // retire the DEM, start the awake grains' one

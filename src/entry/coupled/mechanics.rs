@@ -116,12 +116,12 @@ pub struct DemMotion {
 
 impl DemMotion {
     /// A DEM from the grains as they are (contacts present are bonds).
-    pub fn new(setup: &Setup, grains: &mut DemGrains) -> Self {
+    pub fn new(setup: &Setup, grains: &DemGrains) -> Self {
         Self::named(setup, grains, None)
     }
 
     /// The same, its error messages naming the grains by `ids` (`grain_id`).
-    pub fn named(setup: &Setup, grains: &mut DemGrains, ids: Option<&[u32]>) -> Self {
+    pub fn named(setup: &Setup, grains: &DemGrains, ids: Option<&[u32]>) -> Self {
         let cfg = &setup.cfg;
         let (creep, n) = (creep_speed(grains), grains.len());
         let order = dem_order(grains, &(0..n).collect::<Vec<_>>());
@@ -243,7 +243,7 @@ pub fn begin(setup: &Setup, state: &mut State) -> Box<dyn Mechanics> {
     } else if setup.cfg.coupling.mechanics == Choice::PartialRigid {
         Box::new(super::islands::IslandMotion::named(setup, &state.grains.body, Some(&state.grains.id)))
     } else {
-        Box::new(DemMotion::named(setup, &mut state.grains.body, Some(&state.grains.id)))
+        Box::new(DemMotion::named(setup, &state.grains.body, Some(&state.grains.id)))
     }
 }
 
