@@ -36,7 +36,10 @@ BIN = ROOT / "target" / "release"
 OUT = ROOT / "runs" / os.environ.get("DUSTBALL_BREAKUP_DIR", "dem_step_breakup")
 SCHEMES = {
     # (since 2026-12-22, eleventh session: 1.25e-8 s while no pair approaches fast, dem.quiet_step_factor)
+    # (since 2026-12-22, fifteenth session: also 5e-8 s while every pair creeps, dem.creep_step_factor)
     "default (implicit, path, 1e-8 s)": ['coupling.mechanics="dem"'],
+    # the default before the creep step: 1.25e-8 s while no pair approaches fast, else 1e-8 s
+    "nocreep (implicit, path, 1e-8 s, quiet step only)": ['coupling.mechanics="dem"', "dem.creep_step_factor=1"],
     # the default before the quiet step: every step 1e-8 s
     "fixed (implicit, path, 1e-8 s, no quiet step)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1"],
     "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9",
@@ -98,6 +101,10 @@ def run_case(scheme, seed, a):
     last = h.iloc[-1]
     r = {"scheme": scheme, "seed": seed, "wall_s": time.time() - t0, "dem_rows": int((~h["rigid"]).sum())}
     r.update({c: float(last[c]) for c in COLS})
+    # the share of the DEM's flight taken at each step (dem_step_s, since the fifteenth session)
+    if "dem_step_s" in h:
+        dem = h[~h["rigid"]]
+        r["dem_step_share"] = {f"{k:.3g}": float(v) for k, v in dem["dem_step_s"].value_counts(normalize=True).items()}
     # the share of grain-steps the DEM integrated (1 without partial-rigid)
     r["dem_grain_fraction"] = float(h["dem_grains"].sum() / h["grains_in_domain"].sum()) if "dem_grains" in h else 1.0
     r["radius_of_gyration_change"] = float(last["radius_of_gyration_m"] / h["radius_of_gyration_m"].iloc[0] - 1)

@@ -608,7 +608,8 @@ fn closing_pair(speed: f64) -> Grains {
 
 #[test]
 fn the_quiet_step_is_taken_only_while_no_pair_approaches_fast() {
-    let law = law();
+    // (the creep step off: it is taken before the quiet step where it can be)
+    let law = ContactLaw { creep_step_factor: 1.0, ..law() };
     assert_eq!(law.quiet_step_factor, 1.25, "the default of dem.quiet_step_factor");
     // at rest, or closing slowly: 400 steps' flight in 320 steps of 1.25e-8 s
     for speed in [0.0, 0.3] {
@@ -642,4 +643,106 @@ fn the_speed_the_quiet_step_allows_is_a_third_of_what_it_resolves() {
     assert!(!quiet(2.5) && !quiet(10.0));
     // pairs that part are never fast
     assert!(quiet(-10.0));
+}
+
+#[test]
+fn the_creep_step_is_taken_while_every_pair_creeps() {
+    let law = law();
+    assert_eq!(law.creep_step_factor, 5.0, "the default of dem.creep_step_factor");
+    // 5e-8 s resolves a head-on impact of two 25 µm grains up to ~5-7 mm/s in 3.5 steps:
+    // creeping below a third of that, not above
+    let quiet = |speed: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(5e-8);
+    assert!(quiet(0.0) && quiet(1e-3) && quiet(-1.0));
+    assert!(!quiet(3e-3) && !quiet(0.3));
+    // at rest, or closing at 1 mm/s: 500 steps' flight in 100 steps of 5e-8 s
+    for speed in [0.0, 1e-3] {
+        let mut dem = Dem::new(law, closing_pair(speed), 1e-8, 0.17);
+        assert_eq!(dem.run_quiet(500).unwrap(), 100, "closing at {speed} m/s");
+        assert!((dem.last_step_s / 5e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
+        assert!((dem.time_s / 5e-6 - 1.0).abs() < 1e-12, "the flight covered: {} s", dem.time_s);
+        assert_eq!((dem.time_step_s, dem.long_step_retries), (1e-8, 0), "the step is left as it was");
+    }
+    // faster: the quiet step (3 mm/s, 0.3 m/s) or the base step (10 m/s)
+    for (speed, steps, dt) in [(3e-3, 400, 1.25e-8), (0.3, 400, 1.25e-8), (10.0, 500, 1e-8)] {
+        let mut dem = Dem::new(law, closing_pair(speed), 1e-8, 0.17);
+        assert_eq!(dem.run_quiet(500).unwrap(), steps, "closing at {speed} m/s");
+        assert!((dem.last_step_s / dt - 1.0).abs() < 1e-12, "closing at {speed} m/s: {}", dem.last_step_s);
+        assert!((dem.time_s / 5e-6 - 1.0).abs() < 1e-12);
+    }
+    // the factor 1 turns it off, and so does a quiet step factor of 1 (every step fixed)
+    for off in [ContactLaw { creep_step_factor: 1.0, ..law }, ContactLaw { quiet_step_factor: 1.0, ..law }] {
+        let steps = Dem::new(off, closing_pair(0.0), 1e-8, 0.17).run_quiet(500).unwrap();
+        assert_eq!(steps, if off.quiet_step_factor == 1.0 { 500 } else { 400 });
+    }
+}
+
+/// Two grains at rest 2 µm apart, the first pushed towards the second: it
+/// touches after 4 µs at 1 m/s.
+fn pushed_pair() -> Grains {
+    let mut g = closing_pair(0.0);
+    let m = g.mass[0];
+    g.external_force[0] = [m * 2.5e5, 0.0, 0.0];
+    g
+}
+
+#[test]
+fn a_creep_step_that_meets_an_impact_is_taken_again_at_the_quiet_step_to_the_bit() {
+    let law = law();
+    // at rest at the start, so the creep step is tried; 5e-8 s cannot resolve the 1 m/s impact
+    let mut creep_only = Dem::new(law, pushed_pair(), 5e-8, 0.17);
+    assert!(creep_only.quiet(5e-8));
+    let e = creep_only.run(100).unwrap_err().to_string();
+    assert!(e.contains("collide at"), "{e}");
+    // run_quiet takes the transient step again at 1.25e-8 s, which resolves it
+    let mut dem = Dem::new(law, pushed_pair(), 1e-8, 0.17);
+    assert_eq!(dem.run_quiet(500).unwrap(), 400);
+    assert_eq!(dem.long_step_retries, 1);
+    assert!(dem.last_retry.as_deref().unwrap().contains("collide at"), "{:?}", dem.last_retry);
+    assert!((dem.last_step_s / 1.25e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
+    assert_eq!(dem.counters.bonds_formed, 1);
+    // the same bits as the quiet step alone: the failed try left nothing behind
+    let mut quiet = Dem::new(ContactLaw { creep_step_factor: 1.0, ..law }, pushed_pair(), 1e-8, 0.17);
+    assert_eq!(quiet.run_quiet(500).unwrap(), 400);
+    assert_eq!(dem.grains.position, quiet.grains.position);
+    assert_eq!(dem.grains.velocity, quiet.grains.velocity);
+    assert_eq!(dem.grains.angular_velocity, quiet.grains.angular_velocity);
+    assert_eq!((dem.counters, dem.time_s, dem.external_work_J), (quiet.counters, quiet.time_s, quiet.external_work_J));
+}
+
+#[test]
+fn an_aggregate_compressed_at_the_creep_step_has_the_first_order_error_of_its_step() {
+    // every grain pulled towards the centre (a slow compression: creep below the
+    // caps), 40 transient steps of 5 µs from the load's onset, against 5e-9 s.
+    // The implicit dampers are backward Euler: exact for steady creep, first
+    // order in the step for the onset. Measured: the default 1e-8 s 1.5 % of the
+    // deformation off, the creep step (5e-8 s) 8.4 %; against 1e-9 s 2.9 % and
+    // 9.7 % (docs/validation.md, "The creep step")
+    let g0 = small_aggregate(1e-7, 3);
+    let n = g0.len();
+    let c: [f64; 3] = std::array::from_fn(|d| g0.position.iter().map(|p| p[d]).sum::<f64>() / n as f64);
+    let mut g = g0.clone();
+    for i in 0..n {
+        let m = g.mass[i];
+        g.external_force[i] = std::array::from_fn(|d| -2e1 * m * (g.position[i][d] - c[d]) / 1e-3);
+    }
+    let run = |law: ContactLaw, dt: f64, base_steps: u64| {
+        let mut dem = Dem::new(law, g.clone(), dt, 0.17);
+        let steps: u64 = (0..40).map(|_| dem.run_quiet(base_steps).unwrap()).sum();
+        (dem, steps)
+    };
+    let fixed = ContactLaw { quiet_step_factor: 1.0, ..law() };
+    let (fine, _) = run(fixed, 5e-9, 1000);
+    let (base, _) = run(fixed, 1e-8, 500);
+    let (creep, creep_steps) = run(law(), 1e-8, 500);
+    assert_eq!(creep_steps, 4_000, "every transient step at the creep step");
+    let rms = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        (a.iter().zip(b).map(|(p, q)| (0..3).map(|d| (p[d] - q[d]).powi(2)).sum::<f64>()).sum::<f64>() / n as f64).sqrt()
+    };
+    let moved = rms(&fine.grains.position, &g0.position);
+    let (e_base, e_creep) =
+        (rms(&base.grains.position, &fine.grains.position) / moved, rms(&creep.grains.position, &fine.grains.position) / moved);
+    assert!(moved > 5e-8, "the aggregate deforms: {moved:e} m");
+    assert!(e_base < 0.03, "the base step: {e_base:.3e} of the deformation");
+    assert!(e_creep > e_base && e_creep < 0.12 && e_creep < 8.0 * e_base, "the creep step: {e_creep:.3e} against {e_base:.3e}");
+    assert_eq!((creep.counters.bonds_broken, creep.counters.bonds_formed), (base.counters.bonds_broken, base.counters.bonds_formed));
 }

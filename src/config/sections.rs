@@ -425,8 +425,20 @@ pub struct Dem {
     /// overlap of a Hertz impact), else in steps of `time_step_s`. Default 1.25:
     /// the break-up and two-grain checks at 1.25e-8 s stay within their
     /// tolerances (docs/validation.md, "The quiet step"); 1 keeps the step fixed
-    /// (reference runs). 1 to 4.
+    /// (reference runs, and no creep step either). 1 to 4.
     pub quiet_step_factor: f64,
+    /// The DEM's step while every pair creeps, as a multiple of `time_step_s`
+    /// (–), tried before `quiet_step_factor` by the same test: no pair within
+    /// the neighbour lists approaches faster than a third of the speed that
+    /// such a step resolves. A loaded aggregate's pairs creep at µm/s to mm/s
+    /// (the compression at 200 km), which a step of 5e-8 s resolves. A
+    /// transient step at this step that meets an impact it cannot resolve, or
+    /// any other instability, is taken again from its start at the quiet or
+    /// the base step. Default 5: the compression of the `small` aggregate at
+    /// 200 km moves its grains within 8e-4 of its deformation from the 1e-8 s
+    /// run over 20 ms at 3.1x the speed (docs/validation.md, "The creep
+    /// step"). 1 (no creep step), or from `quiet_step_factor` to 16.
+    pub creep_step_factor: f64,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -472,6 +484,7 @@ impl Default for Dem {
             normal_dissipation: NormalDissipation::Path,
             damper_sweeps: 1,
             quiet_step_factor: 1.25,
+            creep_step_factor: 5.0,
         }
     }
 }

@@ -282,7 +282,40 @@ impl GroupPack {
     };
 }
 
-/// The DEM of a set of grains.
+/// Flags that the parallel loops set (`Relaxed` stores), cloned by value.
+#[derive(Debug, Default)]
+pub(crate) struct Flags(Vec<std::sync::atomic::AtomicBool>);
+
+impl Clone for Flags {
+    fn clone(&self) -> Self {
+        self.0.iter().map(|f| std::sync::atomic::AtomicBool::new(f.load(std::sync::atomic::Ordering::Relaxed))).collect()
+    }
+}
+
+impl std::ops::Deref for Flags {
+    type Target = [std::sync::atomic::AtomicBool];
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl FromIterator<std::sync::atomic::AtomicBool> for Flags {
+    fn from_iter<I: IntoIterator<Item = std::sync::atomic::AtomicBool>>(it: I) -> Self {
+        Flags(it.into_iter().collect())
+    }
+}
+
+impl<'a> IntoIterator for &'a Flags {
+    type Item = &'a std::sync::atomic::AtomicBool;
+    type IntoIter = std::slice::Iter<'a, std::sync::atomic::AtomicBool>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+/// The DEM of a set of grains. `Clone` is a snapshot of its whole state (a
+/// long step that fails is taken again from one: `Dem::run_quiet`).
+#[derive(Clone)]
 pub struct Dem {
     pub law: ContactLaw,
     pub grains: Grains,
@@ -387,7 +420,7 @@ pub struct Dem {
     clump_dp: Vec<V3>,
     clump_dl: Vec<V3>,
     restored: Vec<(u32, u32)>,
-    clump_wake: Vec<std::sync::atomic::AtomicBool>,
+    clump_wake: Flags,
     /// A clump dissolves when its grains' residual loads (what its bonds
     /// carry) change by more than `clump_load_growth` of their summed
     /// magnitude at its forming, unless the rigorous bound of what its bonds
@@ -398,10 +431,16 @@ pub struct Dem {
     pub clump_creep_limit_m_s: f64,
     /// Clumps dissolved so far.
     pub clumps_dissolved: u64,
+    /// The step of the last [`Dem::run_quiet`] (s), long transient steps that
+    /// failed and were taken again at a shorter step so far, and the last
+    /// such failure's message.
+    pub last_step_s: f64,
+    pub long_step_retries: u64,
+    pub last_retry: Option<String>,
     /// With `track_yield`, which pairs had a damper at its cap in a sweep
     /// since [`Dem::clear_yielded`] (what a clump may be made of).
     pub track_yield: bool,
-    pair_yielded: Vec<std::sync::atomic::AtomicBool>,
+    pair_yielded: Flags,
 }
 
 /// Fewest steps to the deepest overlap of a new contact (an elastic Hertz
@@ -708,13 +747,16 @@ impl Dem {
             clump_dp: vec![],
             clump_dl: vec![],
             restored: vec![],
-            clump_wake: vec![],
+            clump_wake: Flags::default(),
             clump_load_growth: 0.1,
             clump_cap_fraction: clumps::CAP_FRACTION,
             clump_creep_limit_m_s: f64::INFINITY,
             clumps_dissolved: 0,
+            last_step_s: 0.0,
+            long_step_retries: 0,
+            last_retry: None,
             track_yield: false,
-            pair_yielded: vec![],
+            pair_yielded: Flags::default(),
             grains,
         };
         d.rebuild();
@@ -2059,28 +2101,54 @@ impl Dem {
     }
 
     /// `base_steps` steps' worth of flight (`base_steps × time_step_s`), in
-    /// steps of `quiet_step_factor × time_step_s` where nothing is fast
-    /// (implicit friction; docs/model.md, "The quiet step"): no pair of the
-    /// neighbour lists approaches at a third of the speed that the longer step
-    /// would resolve in [`min_collision_steps`] steps to the deepest overlap. The
-    /// same flight time either way (the longer step shortened to divide it);
-    /// `time_step_s` is left as it was. Returns the steps taken.
+    /// the longest step of `creep_step_factor × time_step_s` and
+    /// `quiet_step_factor × time_step_s` at which nothing is fast (implicit
+    /// friction; docs/model.md, "The quiet step" and "The creep step"): no pair
+    /// of the neighbour lists approaches at a third of the speed that the longer
+    /// step would resolve in [`min_collision_steps`] steps to the deepest
+    /// overlap. The same flight time at any step (the longer step shortened to
+    /// divide it); `time_step_s` is left as it was. A long step that fails
+    /// (an impact it cannot resolve after all, or any other instability) is
+    /// taken again from a snapshot at the next shorter step, down to
+    /// `time_step_s`, whose failure is the error; the wall time of the failed
+    /// try stays in the timers. Returns the steps taken.
     pub fn run_quiet(&mut self, base_steps: u64) -> Result<u64> {
-        let (base, factor) = (self.time_step_s, self.law.quiet_step_factor);
-        let long_steps = (base_steps as f64 / factor).ceil() as u64;
-        if !(self.law.implicit_friction() && factor > 1.0 && long_steps < base_steps && self.quiet(base * factor)) {
-            self.run(base_steps)?;
-            return Ok(base_steps);
+        let base = self.time_step_s;
+        let (quiet, creep) = (self.law.quiet_step_factor, self.law.creep_step_factor);
+        let mut factors = Vec::with_capacity(2);
+        if self.law.implicit_friction() && quiet > 1.0 {
+            if creep > quiet {
+                factors.push(creep);
+            }
+            factors.push(quiet);
         }
-        self.time_step_s = base * base_steps as f64 / long_steps as f64;
-        let r = self.run(long_steps);
-        let quiet_dt = std::mem::replace(&mut self.time_step_s, base);
-        match r {
-            Err(Error::Numerical(m)) => Err(Error::Numerical(format!(
-                "{m} (a quiet step of {quiet_dt:e} s: dem.quiet_step_factor = 1 keeps every step at dem.time_step_s)"
-            ))),
-            r => r.map(|_| long_steps),
+        for factor in factors {
+            let long_steps = (base_steps as f64 / factor).ceil() as u64;
+            if long_steps >= base_steps || !self.quiet(base * factor) {
+                continue;
+            }
+            let snapshot = self.clone();
+            self.time_step_s = base * base_steps as f64 / long_steps as f64;
+            let r = self.run(long_steps);
+            let long_dt = std::mem::replace(&mut self.time_step_s, base);
+            match r {
+                Ok(()) => {
+                    self.last_step_s = long_dt;
+                    return Ok(long_steps);
+                }
+                Err(Error::Numerical(m)) => {
+                    let timers = self.timers;
+                    *self = snapshot;
+                    self.timers = timers;
+                    self.long_step_retries += 1;
+                    self.last_retry = Some(format!("a step of {long_dt:e} s: {m}"));
+                }
+                Err(e) => return Err(e),
+            }
         }
+        self.last_step_s = base;
+        self.run(base_steps)?;
+        Ok(base_steps)
     }
 
     /// Whether every pair of the neighbour lists that approaches, at three times

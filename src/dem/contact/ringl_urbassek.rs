@@ -43,6 +43,9 @@ pub struct ContactLaw {
     /// The step while nothing is fast, as a multiple of the DEM's step
     /// (`dem.quiet_step_factor`; `Dem::run_quiet`).
     pub quiet_step_factor: f64,
+    /// The step while every pair creeps, as a multiple of the DEM's step
+    /// (`dem.creep_step_factor`; `Dem::run_quiet`).
+    pub creep_step_factor: f64,
 }
 
 impl ContactLaw {
@@ -61,6 +64,7 @@ impl ContactLaw {
             normal_dissipation: cfg.dem.normal_dissipation,
             damper_sweeps: cfg.dem.damper_sweeps,
             quiet_step_factor: cfg.dem.quiet_step_factor,
+            creep_step_factor: cfg.dem.creep_step_factor,
         }
     }
 

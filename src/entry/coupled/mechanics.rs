@@ -39,6 +39,10 @@ pub trait Mechanics {
     fn creep(&self) -> Option<(f64, f64)>;
     /// How the last step moved the grains.
     fn population(&self) -> Population;
+    /// The DEM's step in the last step (s; `Dem::run_quiet`), 0 without a DEM.
+    fn dem_step_s(&self) -> f64 {
+        0.0
+    }
 }
 
 /// How a step moved the grains (the history's `dem_grains`, `rigid_clusters`
@@ -191,6 +195,9 @@ impl Mechanics for DemMotion {
     }
     fn population(&self) -> Population {
         Population { dem_grains: self.grains as u32, rigid_clusters: 0, ballistic_grains: 0 }
+    }
+    fn dem_step_s(&self) -> f64 {
+        self.dem.last_step_s
     }
 }
 

@@ -338,6 +338,7 @@ fn record(
         dem_grains: pop.dem_grains,
         rigid_clusters: pop.rigid_clusters,
         ballistic_grains: pop.ballistic_grains,
+        dem_step_s: mech.dem_step_s(),
         flow_solutions: state.counts.flow_solutions as u32,
         flow_rescalings: state.counts.rescalings as u32,
         flow_reuses: state.counts.flow_reuses as u32,
