@@ -234,6 +234,9 @@ pub struct Timers {
     /// The implicit friction sweep (with the first half kick done in its
     /// blocks, the default without clumps).
     pub friction_s: f64,
+    /// `Dem::run_quiet`: the test of the pairs' approach speeds, and the copy
+    /// of the DEM a long step is taken again from if it fails.
+    pub long_step_s: f64,
 }
 
 /// One entry of the Verlet list: what the loop reads for every pair (the
@@ -2124,10 +2127,13 @@ impl Dem {
         }
         for factor in factors {
             let long_steps = (base_steps as f64 / factor).ceil() as u64;
+            let t0 = std::time::Instant::now();
             if long_steps >= base_steps || !self.quiet(base * factor) {
+                self.timers.long_step_s += t0.elapsed().as_secs_f64();
                 continue;
             }
             let snapshot = self.clone();
+            self.timers.long_step_s += t0.elapsed().as_secs_f64();
             self.time_step_s = base * base_steps as f64 / long_steps as f64;
             let r = self.run(long_steps);
             let long_dt = std::mem::replace(&mut self.time_step_s, base);
@@ -2155,6 +2161,9 @@ impl Dem {
     /// its approach speed, would still meet [`min_collision_steps`] at step `dt`.
     pub fn quiet(&self, dt: f64) -> bool {
         let (g, law, need) = (&self.grains, &self.law, min_collision_steps(&self.law));
+        // steps_to_deepest_overlap(v, inv, k_h, dt) < need, without its power:
+        // (5 v² / (4 inv k_h))^0.4 < need v dt  ⟺  v inv² k_h² > 25 / (16 (need dt)⁵)
+        let limit = 25.0 / (16.0 * (need * dt).powi(5));
         let fast = |k: usize| -> bool {
             let p = &self.pairs[k];
             let (i, j) = (p.i as usize, p.j as usize);
@@ -2172,7 +2181,8 @@ impl Dem {
                 // parting, or at rest relative to each other
                 return false;
             }
-            steps_to_deepest_overlap(3.0 * vn, inv, self.consts[k].k_hertz(law), dt) < need
+            let k_h = self.consts[k].k_hertz(law);
+            3.0 * vn * (inv * k_h) * (inv * k_h) > limit
         };
         let n = self.pairs.len();
         !if self.parallel { (0..n).into_par_iter().with_min_len(CHUNK).any(fast) } else { (0..n).any(fast) }

@@ -94,10 +94,16 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
                 // the coupled stage's steps: longer where nothing is fast (dem.quiet_step_factor)
                 taken = exit_on_error(pool.install(|| dem.run_quiet(steps)));
                 let w = t0.elapsed().as_secs_f64();
+                // what a copy of the DEM costs (`Dem::run_quiet` takes one before each long step)
+                let t_copy = Instant::now();
+                let copy = std::hint::black_box(pool.install(|| dem.clone()));
+                let copy_s = t_copy.elapsed().as_secs_f64();
+                drop(copy);
                 eprintln!(
-                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; built in {built_s:.3} s; timers {}",
+                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; built in {built_s:.3} s; a copy of the DEM {copy_s:.4} s; step {:e} s; timers {}",
                     dem.pair_count(),
                     dem.counters.bonds,
+                    dem.last_step_s,
                     serde_json::to_string(&dem.timers).expect("json")
                 );
                 wall = wall.min(w);
