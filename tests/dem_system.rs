@@ -660,7 +660,7 @@ fn the_creep_step_is_taken_while_every_pair_creeps() {
         assert_eq!(dem.run_quiet(500).unwrap(), 100, "closing at {speed} m/s");
         assert!((dem.last_step_s / 5e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
         assert!((dem.time_s / 5e-6 - 1.0).abs() < 1e-12, "the flight covered: {} s", dem.time_s);
-        assert_eq!((dem.time_step_s, dem.long_step_retries), (1e-8, 0), "the step is left as it was");
+        assert_eq!((dem.time_step_s, dem.counters.long_step_retries), (1e-8, 0), "the step is left as it was");
     }
     // faster: the quiet step (3 mm/s, 0.3 m/s) or the base step (10 m/s)
     for (speed, steps, dt) in [(3e-3, 400, 1.25e-8), (0.3, 400, 1.25e-8), (10.0, 500, 1e-8)] {
@@ -696,7 +696,7 @@ fn a_creep_step_that_meets_an_impact_is_taken_again_at_the_quiet_step_to_the_bit
     // run_quiet takes the transient step again at 1.25e-8 s, which resolves it
     let mut dem = Dem::new(law, pushed_pair(), 1e-8, 0.17);
     assert_eq!(dem.run_quiet(500).unwrap(), 400);
-    assert_eq!(dem.long_step_retries, 1);
+    assert_eq!(dem.counters.long_step_retries, 1);
     assert!(dem.last_retry.as_deref().unwrap().contains("collide at"), "{:?}", dem.last_retry);
     assert!((dem.last_step_s / 1.25e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
     assert_eq!(dem.counters.bonds_formed, 1);
@@ -706,7 +706,8 @@ fn a_creep_step_that_meets_an_impact_is_taken_again_at_the_quiet_step_to_the_bit
     assert_eq!(dem.grains.position, quiet.grains.position);
     assert_eq!(dem.grains.velocity, quiet.grains.velocity);
     assert_eq!(dem.grains.angular_velocity, quiet.grains.angular_velocity);
-    assert_eq!((dem.counters, dem.time_s, dem.external_work_J), (quiet.counters, quiet.time_s, quiet.external_work_J));
+    let counters = dustball::dem::system::Counters { long_step_retries: 0, ..dem.counters };
+    assert_eq!((counters, dem.time_s, dem.external_work_J), (quiet.counters, quiet.time_s, quiet.external_work_J));
 }
 
 #[test]

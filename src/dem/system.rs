@@ -215,6 +215,9 @@ pub struct Counters {
     /// Contacts with a friction term at its cap (yielding) in the last step.
     pub yielding_contacts: u64,
     pub steps: u64,
+    /// Long transient steps of `Dem::run_quiet` that failed and were taken
+    /// again at a shorter step.
+    pub long_step_retries: u64,
 }
 
 /// Wall time spent in each part of the step (s).
@@ -434,11 +437,9 @@ pub struct Dem {
     pub clump_creep_limit_m_s: f64,
     /// Clumps dissolved so far.
     pub clumps_dissolved: u64,
-    /// The step of the last [`Dem::run_quiet`] (s), long transient steps that
-    /// failed and were taken again at a shorter step so far, and the last
-    /// such failure's message.
+    /// The step of the last [`Dem::run_quiet`] (s), and the message of the
+    /// last long step that failed (`counters.long_step_retries` counts them).
     pub last_step_s: f64,
-    pub long_step_retries: u64,
     pub last_retry: Option<String>,
     /// With `track_yield`, which pairs had a damper at its cap in a sweep
     /// since [`Dem::clear_yielded`] (what a clump may be made of).
@@ -756,7 +757,6 @@ impl Dem {
             clump_creep_limit_m_s: f64::INFINITY,
             clumps_dissolved: 0,
             last_step_s: 0.0,
-            long_step_retries: 0,
             last_retry: None,
             track_yield: false,
             pair_yielded: Flags::default(),
@@ -2146,7 +2146,7 @@ impl Dem {
                     let timers = self.timers;
                     *self = snapshot;
                     self.timers = timers;
-                    self.long_step_retries += 1;
+                    self.counters.long_step_retries += 1;
                     self.last_retry = Some(format!("a step of {long_dt:e} s: {m}"));
                 }
                 Err(e) => return Err(e),

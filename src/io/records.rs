@@ -66,6 +66,8 @@ pub struct HistoryRow {
     pub ballistic_grains: u32,
     /// The DEM's step in this transient step (s), 0 without a DEM.
     pub dem_step_s: f64,
+    /// Long DEM transient steps taken again at a shorter step since the start.
+    pub dem_step_retries: u32,
     pub flow_solutions: u32,
     pub flow_rescalings: u32,
     /// Solves answered by a stored solution at a nearby orientation (`coupling.flow_reuse_angle_deg`).
@@ -202,6 +204,7 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             ("rigid_clusters", u(&|r| r.rigid_clusters)),
             ("ballistic_grains", u(&|r| r.ballistic_grains)),
             ("dem_step_s", f(&|r| r.dem_step_s)),
+            ("dem_step_retries", u(&|r| r.dem_step_retries)),
             ("flow_solutions", u(&|r| r.flow_solutions)),
             ("flow_rescalings", u(&|r| r.flow_rescalings)),
             ("flow_reuses", u(&|r| r.flow_reuses)),
@@ -288,6 +291,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             rigid_clusters: opt_u("rigid_clusters", i),
             ballistic_grains: opt_u("ballistic_grains", i),
             dem_step_s: if t.has("dem_step_s") { t.f64("dem_step_s")[i] } else { 0.0 },
+            dem_step_retries: opt_u("dem_step_retries", i),
             flow_solutions: sol[i],
             flow_rescalings: resc[i],
             flow_reuses: opt_u("flow_reuses", i),

@@ -122,6 +122,7 @@ pub const ENTRY_HISTORY: TableSchema = TableSchema {
         derived("rigid_clusters", DType::U32, "", "rigid bodies in this step: 1 for the whole aggregate, or the settled fragments and the clumps inside the DEM of \"partial-rigid\""),
         derived("ballistic_grains", DType::U32, "", "lone grains with no neighbour within reach, flown ballistic in this step (\"partial-rigid\")"),
         derived("dem_step_s", DType::F64, "s", "the DEM's time step in this step: dem.time_step_s times dem.creep_step_factor or dem.quiet_step_factor where no pair approaches fast, else times 1; 0 without a DEM"),
+        derived("dem_step_retries", DType::U32, "", "long DEM transient steps (dem.creep_step_factor, dem.quiet_step_factor) that failed and were taken again at a shorter step, since the start"),
         col("flow_solutions", DType::U32, "", "stationary flow solutions so far"),
         col("flow_rescalings", DType::U32, "", "rescalings of the last solution for density and speed so far"),
         col("flow_reuses", DType::U32, "", "flow solves answered by a stored solution of the same shape at a nearby orientation so far"),

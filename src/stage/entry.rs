@@ -108,6 +108,8 @@ pub struct CoupledSummary {
     pub flow_reuses: u64,
     pub view_factor_solutions: u64,
     pub rigid_probes: u64,
+    /// Long DEM transient steps taken again at a shorter step (`Dem::run_quiet`).
+    pub dem_step_retries: u64,
     /// Creep speed the last rigid-body probe measured (m/s).
     pub last_probe_creep_speed_m_s: f64,
     pub last_probe_yielding_fraction: f64,
@@ -268,6 +270,7 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         flow_reuses: s.counts.flow_reuses,
         view_factor_solutions: s.counts.view_factor_solutions,
         rigid_probes: s.counts.probes,
+        dem_step_retries: s.counts.dem_step_retries,
         last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
         last_probe_yielding_fraction: s.mechanics.probe_yielding_fraction,
         last_probe_predicted_deformation_m: s.mechanics.predicted_deformation_m,

@@ -235,6 +235,7 @@ impl IslandMotion {
             t.supercritical_collisions += c.supercritical_collisions - s.supercritical_collisions;
             t.neighbour_rebuilds += c.neighbour_rebuilds - s.neighbour_rebuilds;
             t.steps += c.steps - s.steps;
+            t.long_step_retries += c.long_step_retries - s.long_step_retries;
             t.bonds = c.bonds;
             t.yielding_contacts = c.yielding_contacts;
         } else {
@@ -499,6 +500,7 @@ impl Mechanics for IslandMotion {
         counts.bonds_formed = at_start.bonds_formed + c.bonds_formed;
         counts.bonds_broken = at_start.bonds_broken + c.bonds_broken;
         counts.supercritical = at_start.supercritical + c.supercritical_collisions;
+        counts.dem_step_retries = at_start.dem_step_retries + c.long_step_retries;
         counts.yielding = c.yielding_contacts;
     }
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {

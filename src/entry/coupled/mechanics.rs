@@ -182,6 +182,7 @@ impl Mechanics for DemMotion {
         counts.bonds_formed = at_start.bonds_formed + c.bonds_formed - c0.bonds_formed;
         counts.bonds_broken = at_start.bonds_broken + c.bonds_broken - c0.bonds_broken;
         counts.supercritical = at_start.supercritical + c.supercritical_collisions - c0.supercritical_collisions;
+        counts.dem_step_retries = at_start.dem_step_retries + c.long_step_retries - c0.long_step_retries;
         counts.yielding = c.yielding_contacts;
     }
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {

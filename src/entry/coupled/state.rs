@@ -63,6 +63,9 @@ pub struct Counts {
     pub flow_reuses: u64,
     pub view_factor_solutions: u64,
     pub probes: u64,
+    /// Long DEM transient steps (`dem.creep_step_factor`, `dem.quiet_step_factor`)
+    /// that failed and were taken again at a shorter step.
+    pub dem_step_retries: u64,
 }
 
 /// The grains in the domain, structure of arrays, in the following frame.
