@@ -40,6 +40,8 @@ SCHEMES = {
     "default (implicit, path, 1e-8 s)": ['coupling.mechanics="dem"'],
     # the default before the creep step: 1.25e-8 s while no pair approaches fast, else 1e-8 s
     "nocreep (implicit, path, 1e-8 s, quiet step only)": ['coupling.mechanics="dem"', "dem.creep_step_factor=1"],
+    # a middle rung: 2.5e-8 s where no pair approaches faster than ~2 cm/s (the quiet test at 2.5e-8 s)
+    "quiet25 (implicit, path, 1e-8 s, quiet step 2.5e-8 s, creep step 5e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=2.5"],
     # the default before the quiet step: every step 1e-8 s
     "fixed (implicit, path, 1e-8 s, no quiet step)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1"],
     "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9",
