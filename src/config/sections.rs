@@ -437,7 +437,8 @@ pub struct Dem {
     /// the base step. Default 5: the compression of the `small` aggregate at
     /// 200 km moves its grains within 8.4e-4 of its deformation from the
     /// 1e-8 s run over 20 ms, 2.5 times faster than the quiet step alone, and
-    /// draconid96's DEM runs 3.3-3.9 times faster (docs/validation.md and
+    /// draconid96's DEM runs 3.3-3.9 times faster while it creeps (its first
+    /// 10 ms at 200 km; not its break-up; docs/validation.md and
     /// docs/benchmarks.md, "The creep step"). 1 (no creep step), or from
     /// `quiet_step_factor` to 16.
     pub creep_step_factor: f64,

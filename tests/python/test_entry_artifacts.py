@@ -14,7 +14,7 @@ HISTORY = {
     "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
     "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "dem_grains": U32,
-    "rigid_clusters": U32, "ballistic_grains": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
+    "rigid_clusters": U32, "ballistic_grains": U32, "dem_step_s": F64, "dem_step_retries": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
     "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
     "wall_rigid_s": F64, "wall_heat_s": F64, "wall_loads_s": F64, "wall_bookkeeping_s": F64, "wall_output_s": F64, "wall_total_s": F64,
 }
@@ -47,6 +47,12 @@ def test_history_loads_and_is_physical(small_run):
     dem = df[~df.rigid]
     assert (dem.dem_grains + dem.ballistic_grains <= dem.grains_in_domain).all()
     assert ((dem.rigid_clusters > 0) | (dem.dem_grains + dem.ballistic_grains == dem.grains_in_domain)).all()
+    # the DEM's step: 0 in the rigid phase; in the DEM phase dem.time_step_s times 1, the quiet
+    # or the creep step factor (1e-8, 1.25e-8, 5e-8 s by default); the retries only grow
+    assert (rigid.dem_step_s == 0).all()
+    stepped = dem.dem_step_s.map(lambda s: any(abs(s / f - 1) < 1e-9 for f in (1e-8, 1.25e-8, 5e-8)))
+    assert (stepped | ((dem.dem_step_s == 0) & (dem.dem_grains == 0))).all()
+    assert (np.diff(df["dem_step_retries"].astype(int)) >= 0).all()
     # the wall times are cumulative
     for c in [c for c in df.columns if c.startswith("wall_")]:
         assert (np.diff(df[c]) >= 0).all(), c
