@@ -2125,10 +2125,13 @@ impl Dem {
             }
             factors.push(quiet);
         }
+        // (one pass over the pairs answers the test for every step; a failed
+        // try leaves the state it was made on)
+        let mut fastest = None;
         for factor in factors {
             let long_steps = (base_steps as f64 / factor).ceil() as u64;
             let t0 = std::time::Instant::now();
-            if long_steps >= base_steps || !self.quiet(base * factor) {
+            if long_steps >= base_steps || *fastest.get_or_insert_with(|| self.fastest_approach()) > self.quiet_limit(base * factor) {
                 self.timers.long_step_s += t0.elapsed().as_secs_f64();
                 continue;
             }
@@ -2160,11 +2163,23 @@ impl Dem {
     /// Whether every pair of the neighbour lists that approaches, at three times
     /// its approach speed, would still meet [`min_collision_steps`] at step `dt`.
     pub fn quiet(&self, dt: f64) -> bool {
-        let (g, law, need) = (&self.grains, &self.law, min_collision_steps(&self.law));
-        // steps_to_deepest_overlap(v, inv, k_h, dt) < need, without its power:
-        // (5 v² / (4 inv k_h))^0.4 < need v dt  ⟺  v inv² k_h² > 25 / (16 (need dt)⁵)
-        let limit = 25.0 / (16.0 * (need * dt).powi(5));
-        let fast = |k: usize| -> bool {
+        self.fastest_approach() <= self.quiet_limit(dt)
+    }
+
+    /// What [`Dem::fastest_approach`] may be for the step `dt` to be quiet:
+    /// steps_to_deepest_overlap(3 v, inv, k_h, dt) < need, without its power, is
+    /// (5 (3v)² / (4 inv k_h))^0.4 < need 3v dt  ⟺  3v inv² k_h² > 25 / (16 (need dt)⁵).
+    fn quiet_limit(&self, dt: f64) -> f64 {
+        25.0 / (16.0 * (min_collision_steps(&self.law) * dt).powi(5))
+    }
+
+    /// The largest 3 v_n (inv k_h)² over the pairs of the neighbour lists that
+    /// approach (v_n > 0; inv the sum of their inverse masses, k_h their Hertz
+    /// factor), 0 if none does, infinite for a pair at zero distance: one pass
+    /// answers [`Dem::quiet`] for every step.
+    fn fastest_approach(&self) -> f64 {
+        let (g, law) = (&self.grains, &self.law);
+        let approach = |k: usize| -> f64 {
             let p = &self.pairs[k];
             let (i, j) = (p.i as usize, p.j as usize);
             let (xi, xj) = (&g.position[i], &g.position[j]);
@@ -2174,18 +2189,22 @@ impl Dem {
             let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
             let inv = g.inv_mass[i] + g.inv_mass[j];
             if vn.is_nan() {
-                // (a zero distance: not quiet)
-                return true;
+                // (a zero distance: never quiet)
+                return f64::INFINITY;
             }
             if vn <= 0.0 || inv <= 0.0 {
                 // parting, or at rest relative to each other
-                return false;
+                return 0.0;
             }
             let k_h = self.consts[k].k_hertz(law);
-            3.0 * vn * (inv * k_h) * (inv * k_h) > limit
+            3.0 * vn * (inv * k_h) * (inv * k_h)
         };
         let n = self.pairs.len();
-        !if self.parallel { (0..n).into_par_iter().with_min_len(CHUNK).any(fast) } else { (0..n).any(fast) }
+        if self.parallel {
+            (0..n).into_par_iter().with_min_len(CHUNK).map(approach).reduce(|| 0.0, f64::max)
+        } else {
+            (0..n).map(approach).fold(0.0, f64::max)
+        }
     }
 
     /// A second half kick left for the next step (`Dem::run`), given now.
