@@ -73,6 +73,13 @@ SCHEMES = {
     # the default before the path dissipation (issue 14, fifth session)
     "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9",
                                                 "coupling.dem_steps_per_transient_step=1000"],
+    # issue 16 (sixteenth session): the damper sweep started from the last step's impulses
+    "warm (implicit, path, 1e-8 s, warm-started sweep)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true"],
+    "warm25 (implicit, path, warm-started sweep, quiet step 2.5e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=2.5"],
+    "warm4 (implicit, path, warm-started sweep, quiet step 4e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=4"],
+    "warm3 (implicit, path, warm-started sweep, quiet step 3e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=3"],
+    "warm2 (implicit, path, warm-started sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
+                                                            "coupling.dem_steps_per_transient_step=250"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": ['coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters

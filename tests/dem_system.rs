@@ -35,9 +35,14 @@ fn with_sweeps(n: u32) -> ContactLaw {
     ContactLaw { damper_sweeps: n, ..law() }
 }
 
+/// The default law with the damper sweep warm-started (`dem.damper_warm_start`).
+fn warm() -> ContactLaw {
+    ContactLaw { damper_warm_start: true, ..law() }
+}
+
 #[test]
 fn isolated_cluster_conserves_momentum_and_angular_momentum() {
-    for l in [law(), with_sweeps(2)] {
+    for l in [law(), with_sweeps(2), warm()] {
         isolated_cluster_conserves_momentum_and_angular_momentum_with(l);
     }
 }
@@ -66,7 +71,7 @@ fn isolated_cluster_conserves_momentum_and_angular_momentum_with(law: ContactLaw
 
 #[test]
 fn the_parallel_force_loop_gives_the_serial_result() {
-    for l in [law(), with_sweeps(2)] {
+    for l in [law(), with_sweeps(2), warm()] {
         the_parallel_force_loop_gives_the_serial_result_with(l);
     }
 }
@@ -93,7 +98,7 @@ fn the_dem_step_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
     // path), at one and two damper sweeps (the reverse pass, the impulses
     // taken back), in Morton order (the lane groups of the blocks) and in the
     // builder's order (most pairs in the colour classes)
-    for sweeps in [1, 2] {
+    for (sweeps, l) in [(1, law()), (2, with_sweeps(2)), (0, warm())] {
         for morton in [true, false] {
             // (~3600 grains: more than one block of the sweep, so that pairs between blocks
             // go in colour classes)
@@ -105,8 +110,9 @@ fn the_dem_step_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
             for (i, f) in g.external_force.iter_mut().enumerate() {
                 *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
             }
-            let mut a = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
-            let mut b = Dem::new(with_sweeps(sweeps), g, 1e-8, 0.17);
+            // (sweeps 0: one, warm-started)
+            let mut a = Dem::new(l, g.clone(), 1e-8, 0.17);
+            let mut b = Dem::new(l, g, 1e-8, 0.17);
             b.set_lanes(false);
             a.run(600).unwrap();
             b.run(600).unwrap();
@@ -128,7 +134,8 @@ fn the_kick_inside_the_sweeps_blocks_gives_the_separate_pass_result_to_the_bit()
     // one and two threads, through breaking and new bonds, and in runs that end on
     // a checked step and not (the joined second half kick)
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    for sweeps in [1, 2] {
+    // (sweeps 0: one, warm-started)
+    for (sweeps, l) in [(1, law()), (2, with_sweeps(2)), (0, warm())] {
         // (~3600 grains: four blocks of the sweep, pairs between them)
         let mut g = small_aggregate(1.35e-6, 5);
         let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
@@ -137,9 +144,9 @@ fn the_kick_inside_the_sweeps_blocks_gives_the_separate_pass_result_to_the_bit()
             *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
             g.external_torque[i] = [0.0, 1e-12 * (i % 5) as f64, 0.0];
         }
-        let mut a = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
-        let mut b = Dem::new(with_sweeps(sweeps), g.clone(), 1e-8, 0.17);
-        let mut c = Dem::new(with_sweeps(sweeps), g, 1e-8, 0.17);
+        let mut a = Dem::new(l, g.clone(), 1e-8, 0.17);
+        let mut b = Dem::new(l, g.clone(), 1e-8, 0.17);
+        let mut c = Dem::new(l, g, 1e-8, 0.17);
         b.set_kick_in_sweep(false);
         c.set_parallel(false);
         for n in [1, 9, 590] {
@@ -322,6 +329,88 @@ fn symmetric_damper_sweeps_approach_the_coupled_backward_euler_step() {
     assert!(e1 > 0.0);
     assert!(e6 < 0.2 * e1, "the sweeps do not converge: {e6:e} against {e1:e}");
     assert!(e2 < 0.75 * e1, "two sweeps {e2:e}, one {e1:e}");
+}
+
+#[test]
+fn a_warm_started_sweep_leaves_an_isolated_pair_as_a_cold_one_does() {
+    // one pair: its backward-Euler solve is exact from any start, so taking the
+    // last step's impulses back and solving again gives the cold result (the
+    // steady creep F/η) to rounding
+    let l = law();
+    let rr = reduced_radius(R, R);
+    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
+    let mut g = bonded_pair();
+    g.external_force[0] = [0.0, 0.5 * l.sliding_cap(rr, eq), 0.0];
+    g.external_torque[0] = [0.0, 0.0, 0.3 * l.rolling_cap(rr)];
+    let mut a = Dem::new(law(), g.clone(), 1e-8, 0.17);
+    let mut b = Dem::new(warm(), g, 1e-8, 0.17);
+    a.run(1000).unwrap();
+    b.run(1000).unwrap();
+    let scale_v = norm(a.grains.velocity[0]);
+    let scale_w = norm(a.grains.angular_velocity[0]);
+    assert!(scale_v > 0.0 && scale_w > 0.0);
+    for k in 0..3 {
+        let (dv, dw) =
+            (b.grains.velocity[0][k] - a.grains.velocity[0][k], b.grains.angular_velocity[0][k] - a.grains.angular_velocity[0][k]);
+        assert!(dv.abs() < 1e-9 * scale_v, "velocity {k}: {dv:e} of {scale_v:e}");
+        assert!(dw.abs() < 1e-9 * scale_w, "angular velocity {k}: {dw:e} of {scale_w:e}");
+    }
+    assert_eq!(a.counters, b.counters);
+}
+
+#[test]
+fn a_warm_started_sweep_is_nearer_the_coupled_backward_euler_step_than_a_cold_one() {
+    // A cluster under a steady load: one cold sweep solves each pair against the
+    // pairs before it only; started from the last step's impulses, one sweep
+    // leaves the error of their change over a step. Reference: eight warm-started
+    // sweeps (nearer the coupled step than eight cold ones). After 200 steps at
+    // 1e-8 s and at 2.5e-8 s (docs/validation.md for the figures).
+    let mut g = small_aggregate(1e-7, 3);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for f in g.external_force.iter_mut() {
+        *f = [0, 1, 2].map(|_| 2e-7 * (rng.random::<f64>() - 0.5));
+    }
+    for dt in [1e-8, 2.5e-8] {
+        let after = |l: ContactLaw| {
+            let mut dem = Dem::new(l, g.clone(), dt, 0.17);
+            dem.run(200).unwrap();
+            dem.grains
+        };
+        let reference = after(ContactLaw { damper_sweeps: 8, ..warm() });
+        let (cold, hot, two) = (after(law()), after(warm()), after(with_sweeps(2)));
+        let dist = |a: &Grains| -> f64 {
+            (0..a.len()).map(|i| (0..3).map(|k| (a.velocity[i][k] - reference.velocity[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt()
+        };
+        let (ec, ew, e2) = (dist(&cold), dist(&hot), dist(&two));
+        println!("{dt:e} s: velocity distance to 8 warm sweeps after 200 steps: one cold sweep {ec:e}, two cold {e2:e}, one warm {ew:e}");
+        assert!(ec > 0.0);
+        assert!(ew < 0.5 * ec, "{dt:e} s: warm {ew:e} against cold {ec:e}");
+    }
+}
+
+#[test]
+fn the_warm_start_sums_stay_those_of_the_stored_impulses_through_breaking_and_new_bonds() {
+    // the per-grain sums the first kick adds are kept by the sweep as it stores
+    // each pair's impulses and by the rebuild as pairs leave the lists: a
+    // violent cluster (bonds broken and formed, the lists rebuilt), checked
+    // every 100 steps
+    let mut g = small_aggregate(1e-7, 3);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    for i in 0..g.len() {
+        for k in 0..3 {
+            g.velocity[i][k] = 0.05 * (rng.random::<f64>() - 0.5);
+            g.angular_velocity[i][k] = 2e3 * (rng.random::<f64>() - 0.5);
+        }
+    }
+    let mut dem = Dem::new(warm(), g, 1e-9, 0.17);
+    // (a thin skin: the lists are rebuilt every few hundred steps)
+    dem.skin_m = 2e-7;
+    for _ in 0..30 {
+        dem.run(100).unwrap();
+        let r = dem.warm_start_residual();
+        assert!(r < 1e-9, "residual {r:e} after {:?}", dem.counters);
+    }
+    assert!(dem.counters.bonds_formed > 0 && dem.counters.bonds_broken > 0 && dem.counters.neighbour_rebuilds > 1, "{:?}", dem.counters);
 }
 
 /// Grain 0 bonded to a fixed grain 1 along x; locks chosen per test.

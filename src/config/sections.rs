@@ -417,6 +417,12 @@ pub struct Dem {
     /// symmetric Gauss–Seidel step, which removes the order dependence of one
     /// sweep (docs/model.md, "The damper sweep: one pass or symmetric"). 1 to 8.
     pub damper_sweeps: u32,
+    /// Start each step's damper sweep from the impulses of the step before
+    /// (scaled to the new step) instead of from none: every pair is re-solved
+    /// against the others' current impulses, as in a later sweep, so one sweep
+    /// leaves the error of the change over a step rather than of the whole
+    /// impulse (docs/model.md, "Warm-started damper sweep"). Default false.
+    pub damper_warm_start: bool,
     /// The DEM's step while nothing is fast, as a multiple of `time_step_s` (–),
     /// implicit friction only. Each transient step of the coupled stage covers
     /// the same flight time; it is taken in steps of `quiet_step_factor ×
@@ -486,6 +492,7 @@ impl Default for Dem {
             friction_integration: FrictionIntegration::Implicit,
             normal_dissipation: NormalDissipation::Path,
             damper_sweeps: 1,
+            damper_warm_start: false,
             quiet_step_factor: 1.25,
             creep_step_factor: 5.0,
         }

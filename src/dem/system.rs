@@ -399,8 +399,16 @@ pub struct Dem {
     dampers: Vec<DamperFactors>,
     damper_dt: f64,
     /// Each pair's damper impulses of the current sweep (`dem.damper_sweeps` > 1:
-    /// a later pass takes them back before it solves the pair again).
+    /// a later pass takes them back before it solves the pair again; with
+    /// `dem.damper_warm_start`, the last step's, for the step `damper_imp_dt`,
+    /// applied before the sweep and taken back by each pair it solves).
     damper_imp: Vec<Impulses>,
+    damper_imp_dt: f64,
+    /// With `dem.damper_warm_start`, per grain the sum of the stored impulses of
+    /// its pairs (linear, angular about its centre), kept by the sweep as it
+    /// stores them and added to the velocities at the next step's first kick.
+    warm_p: Vec<V3>,
+    warm_l: Vec<V3>,
     /// Velocity and angular-velocity change of each grain by the last friction sweep.
     fric_dv: Vec<V3>,
     fric_dw: Vec<V3>,
@@ -675,6 +683,19 @@ fn first_half_kick(
     *dw = *w;
 }
 
+/// The warm start of one grain's velocities (`dem.damper_warm_start`): the sums
+/// `p`, `l` of its pairs' stored impulses, added and cleared (the sweep keeps
+/// them anew as it stores the new impulses).
+#[inline(always)]
+fn add_warm_start(inv_mass: f64, inv_inertia: f64, p: &mut V3, l: &mut V3, v: &mut V3, w: &mut V3) {
+    for k in 0..3 {
+        v[k] += inv_mass * p[k];
+        w[k] += inv_inertia * l[k];
+    }
+    *p = [0.0; 3];
+    *l = [0.0; 3];
+}
+
 /// Chunk length of the parallel loops.
 const CHUNK: usize = 2048;
 /// Grains per block of the damper sweep and the force loop: blocks run in
@@ -729,6 +750,9 @@ impl Dem {
             dampers: vec![],
             damper_dt: 0.0,
             damper_imp: vec![],
+            damper_imp_dt: 0.0,
+            warm_p: vec![],
+            warm_l: vec![],
             block_order: vec![],
             block_start: vec![0],
             colour_order: vec![],
@@ -868,6 +892,12 @@ impl Dem {
         let state = |k: usize| self.normal.get(k).copied().unwrap_or_default();
         let mut old: HashMap<(u32, u32), (bool, NormalState)> =
             self.pairs.iter().enumerate().map(|(k, p)| ((p.i, p.j), (p.in_contact, state(k)))).collect();
+        // the damper impulses kept for the next sweep go with their pairs
+        let old_imp: HashMap<(u32, u32), Impulses> = if self.damper_imp.len() == self.pairs.len() {
+            self.pairs.iter().zip(&self.damper_imp).map(|(p, imp)| ((p.i, p.j), *imp)).collect()
+        } else {
+            HashMap::new()
+        };
         // the bonds of dissolved clumps are bonds again (their normal dissipation starts anew)
         let at_rest = |&(i, j): &(u32, u32)| {
             let r_sum = g.radius[i as usize] + g.radius[j as usize];
@@ -996,6 +1026,25 @@ impl Dem {
             let was: std::collections::HashSet<(u32, u32)> = self.yielded_pairs().into_iter().collect();
             self.pair_yielded = pairs.iter().map(|p| std::sync::atomic::AtomicBool::new(was.contains(&(p.i, p.j)))).collect();
         }
+        // (a new pair, or one whose impulses were not kept, starts from none; the
+        // impulses of a pair no longer listed leave the warm start's sums: a guard,
+        // since a pair stores impulses only while it touches at the sweep, and
+        // one that leaves the lists has been apart for a while; the tests never
+        // met one, tried on purpose)
+        if self.warm_p.len() == n && !old_imp.is_empty() {
+            let listed: std::collections::HashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
+            for (&(i, j), imp) in old_imp.iter().filter(|(k, imp)| !listed.contains(k) && **imp != Impulses::default()) {
+                let (i, j) = (i as usize, j as usize);
+                for c in 0..3 {
+                    self.warm_p[i][c] -= imp.linear[c];
+                    self.warm_p[j][c] += imp.linear[c];
+                    self.warm_l[i][c] -= imp.angular_i[c];
+                    self.warm_l[j][c] -= imp.angular_j[c];
+                }
+            }
+        }
+        self.damper_imp =
+            if old_imp.is_empty() { vec![] } else { pairs.iter().map(|p| old_imp.get(&(p.i, p.j)).copied().unwrap_or_default()).collect() };
         self.pairs = pairs;
         self.normal = normal;
         // (with implicit friction the pair loop adds its forces to the grains directly)
@@ -1560,14 +1609,22 @@ impl Dem {
         // (`friction_sweep`): a block's grains are kicked just before its pairs are
         // swept, by the task that sweeps them, and the pairs between blocks come after
         // every block (the same operations on each grain, so the same bits)
+        // a warm-started sweep (`dem.damper_warm_start`, without clumps) has the last
+        // step's impulses added to the velocities after the kick, before the sweep
+        let warm = self.prepare_warm_start(dt);
         let fused = self.kick_in_sweep && self.clumps.is_empty() && self.blocks_cover_the_grains();
         let due = self.kick_due.take();
         if !fused {
             let (force, torque) = (&self.force, &self.torque);
             let g = &mut self.grains;
             let (im, ii, te) = (&g.inv_mass, &g.inv_inertia, &g.external_torque);
+            let (pp, pl) = (GrainPtr(self.warm_p.as_mut_ptr()), GrainPtr(self.warm_l.as_mut_ptr()));
             let kick = |i: usize, (((v, w), dv), dw): (((&mut V3, &mut V3), &mut V3), &mut V3)| {
                 first_half_kick(dt, due, &force[i], &torque[i], &te[i], im[i], ii[i], v, w, dv, dw);
+                if warm {
+                    // SAFETY: grain i is this iteration's alone
+                    unsafe { add_warm_start(im[i], ii[i], &mut *pp.at(i), &mut *pl.at(i), v, w) };
+                }
             };
             if parallel {
                 g.velocity
@@ -1595,8 +1652,9 @@ impl Dem {
         self.timers.drift_s += (t_sweep - t_start).as_secs_f64();
         // 2. the dampers (a clump takes its grains' impulses)
         for pass in 0..self.law.damper_sweeps {
-            self.friction_sweep(dt, pass, (fused && pass == 0).then_some(due));
+            self.friction_sweep(dt, pass, (fused && pass == 0).then_some(due), warm && pass == 0);
         }
+        self.damper_imp_dt = dt;
         self.clump_impulses();
         let t_drift = std::time::Instant::now();
         self.timers.friction_s += (t_drift - t_sweep).as_secs_f64();
@@ -1661,6 +1719,71 @@ impl Dem {
         self.finish_step(max_disp2.max(clump_disp2), dt)
     }
 
+    /// The largest difference between a grain's kept warm-start sums
+    /// (`warm_p`, `warm_l`) and the sums of its pairs' stored impulses, relative
+    /// to the largest stored impulse (0 without a warm start): an invariant the
+    /// sweep and the neighbour-list rebuild keep (a test).
+    pub fn warm_start_residual(&self) -> f64 {
+        let n = self.grains.len();
+        if self.warm_p.len() != n || self.damper_imp.len() != self.pairs.len() {
+            return 0.0;
+        }
+        let (mut p, mut l) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+        let mut scale = 0.0f64;
+        for (pr, imp) in self.pairs.iter().zip(&self.damper_imp) {
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            for c in 0..3 {
+                p[i][c] += imp.linear[c];
+                p[j][c] -= imp.linear[c];
+                l[i][c] += imp.angular_i[c];
+                l[j][c] += imp.angular_j[c];
+            }
+            scale = scale.max(norm(imp.linear)).max(norm(imp.angular_i) / pr.r_sum);
+        }
+        let mut worst = 0.0f64;
+        for i in 0..n {
+            worst = worst.max(norm([0, 1, 2].map(|c| p[i][c] - self.warm_p[i][c])));
+            worst = worst.max(norm([0, 1, 2].map(|c| l[i][c] - self.warm_l[i][c])) / self.grains.radius[i]);
+        }
+        if scale > 0.0 {
+            worst / scale
+        } else {
+            worst
+        }
+    }
+
+    /// Whether this step's damper sweep is warm-started (`dem.damper_warm_start`,
+    /// without clumps): the impulses each pair took in the last step, scaled to
+    /// the step `dt` (a steady load's impulse is its force times the step), are
+    /// added to the velocities of its grains at the first kick (from the per-grain
+    /// sums `warm_p`, `warm_l`), and the sweep takes each pair's back first, then
+    /// solves the pair again or drops them (a pair it does not solve: apart, or
+    /// no longer bonded). Otherwise the sums are cleared.
+    fn prepare_warm_start(&mut self, dt: f64) -> bool {
+        let n = self.grains.len();
+        let warm =
+            self.law.damper_warm_start && self.clumps.is_empty() && self.damper_imp.len() == self.pairs.len() && self.warm_p.len() == n;
+        if !warm {
+            self.warm_p = vec![[0.0; 3]; n];
+            self.warm_l = vec![[0.0; 3]; n];
+            return false;
+        }
+        if self.damper_imp_dt > 0.0 && self.damper_imp_dt != dt {
+            let s = dt / self.damper_imp_dt;
+            for imp in self.damper_imp.iter_mut() {
+                *imp = Impulses {
+                    linear: imp.linear.map(|c| c * s),
+                    angular_i: imp.angular_i.map(|c| c * s),
+                    angular_j: imp.angular_j.map(|c| c * s),
+                };
+            }
+            for v in self.warm_p.iter_mut().chain(self.warm_l.iter_mut()) {
+                *v = v.map(|c| c * s);
+            }
+        }
+        true
+    }
+
     /// The sliding, twisting and rolling dampers of every touching pair over
     /// `dt`, colour class by colour class (module docs); counts the contacts
     /// with a damper at its cap. Pass 0 also gives the normal dissipation's
@@ -1673,7 +1796,11 @@ impl Dem {
     /// `kick` (`Some(due)`, pass 0 without clumps): each block's grains take
     /// their first half kick (`first_half_kick` with `due`) by the block's task
     /// before its pairs are swept.
-    fn friction_sweep(&mut self, dt: f64, pass: u32, kick: Option<Option<f64>>) {
+    ///
+    /// `warm` (pass 0, `dem.damper_warm_start`): the velocities carry the stored
+    /// impulses of every pair that the sweep solves ([`Dem::apply_warm_start`]);
+    /// each takes its own back before it is solved, as in a later pass.
+    fn friction_sweep(&mut self, dt: f64, pass: u32, kick: Option<Option<f64>>, warm: bool) {
         if self.damper_dt != dt || self.dampers.len() != self.pairs.len() {
             let (g, law) = (&self.grains, &self.law);
             self.dampers = self
@@ -1700,7 +1827,7 @@ impl Dem {
             self.damper_dt = dt;
         }
         let law = &self.law;
-        let (store, reverse) = (law.damper_sweeps > 1, pass % 2 == 1);
+        let (store, reverse) = (law.damper_sweeps > 1 || law.damper_warm_start, pass % 2 == 1);
         if store && self.damper_imp.len() != self.pairs.len() {
             self.damper_imp = vec![Impulses::default(); self.pairs.len()];
         }
@@ -1710,6 +1837,7 @@ impl Dem {
         let (pv, pw) = (GrainPtr(g.velocity.as_mut_ptr()), GrainPtr(g.angular_velocity.as_mut_ptr()));
         let (pdv, pdw) = (GrainPtr(self.fric_dv.as_mut_ptr()), GrainPtr(self.fric_dw.as_mut_ptr()));
         let (force, torque, te, n_grains, block_grains) = (&self.force, &self.torque, &g.external_torque, g.len(), self.block_grains);
+        let (pwp, pwl) = (GrainPtr(self.warm_p.as_mut_ptr()), GrainPtr(self.warm_l.as_mut_ptr()));
         let kick_block = |b: usize| {
             if let Some(due) = kick {
                 for i in block_range(b, block_grains, n_grains) {
@@ -1717,7 +1845,27 @@ impl Dem {
                     // no grain, and the pairs between blocks are swept after them)
                     let (v, w, dv, dw) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pdv.at(i), &mut *pdw.at(i)) };
                     first_half_kick(dt, due, &force[i], &torque[i], &te[i], im[i], ii[i], v, w, dv, dw);
+                    if warm {
+                        // SAFETY: as above
+                        unsafe { add_warm_start(im[i], ii[i], &mut *pwp.at(i), &mut *pwl.at(i), v, w) };
+                    }
                 }
+            }
+        };
+        // the per-grain sums of the stored impulses follow each store (`warm_p`, `warm_l`)
+        let keep_sums = law.damper_warm_start;
+        let add_sums = |i: usize, j: usize, new: &Impulses, old: Option<&Impulses>| {
+            // SAFETY: the caller's exclusivity (one task per pair and its grains now)
+            let (pi, li, pj, lj) = unsafe { (&mut *pwp.at(i), &mut *pwl.at(i), &mut *pwp.at(j), &mut *pwl.at(j)) };
+            for c in 0..3 {
+                let (dp, dli, dlj) = match old {
+                    Some(o) => (new.linear[c] - o.linear[c], new.angular_i[c] - o.angular_i[c], new.angular_j[c] - o.angular_j[c]),
+                    None => (new.linear[c], new.angular_i[c], new.angular_j[c]),
+                };
+                pi[c] += dp;
+                pj[c] -= dp;
+                li[c] += dli;
+                lj[c] += dlj;
             }
         };
         // a clump's grain is kinematic in the sweep (no inverse mass): it takes
@@ -1728,6 +1876,19 @@ impl Dem {
         let yielded = &self.pair_yielded;
         let path = law.path_dissipation() && pass == 0;
         let normal = &self.normal;
+        // a warm start's impulses are taken back by every pair, solved or not, before
+        // anything else (their linear part is normal to n̂: the normal dissipation
+        // sees the same approach speed either way)
+        let take_back = |i: usize, j: usize, imp: &Impulses| {
+            if warm && *imp != Impulses::default() {
+                // SAFETY: the caller's exclusivity (one task per pair and its grains now)
+                let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
+                let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
+                let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
+                imp.negated().apply(&mut bi, &mut bj);
+                (*vi, *wi, *vj, *wj) = (bi.v, bi.w, bj.v, bj.w);
+            }
+        };
         let relax = |k: u32| -> u64 {
             // SAFETY: each pair is solved once per pass, by one task
             let mut slot = if store { Some(unsafe { &mut *pimp.at(k as usize) }) } else { None };
@@ -1738,6 +1899,7 @@ impl Dem {
                 None => Impulses::default(),
             };
             let p = &pairs[k as usize];
+            take_back(p.i as usize, p.j as usize, &before);
             // (a pair just apart still takes the second half of its last step)
             let due = path && normal[k as usize].last >= 0.0;
             if !(p.in_contact || due) {
@@ -1815,6 +1977,9 @@ impl Dem {
             }
             if let Some(s) = slot {
                 *s = imp;
+                if keep_sums {
+                    add_sums(i, j, &imp, (pass > 0).then_some(&before));
+                }
             }
             (*vi, *wi, *vj, *wj) = (bi.v, bi.w, bj.v, bj.w);
             if y.any() && !yielded.is_empty() {
@@ -1849,6 +2014,16 @@ impl Dem {
                 let p = &pairs[k];
                 let due = path && normal[k].last >= 0.0;
                 if !(p.in_contact || due) {
+                    // (a warm start's impulses taken back here: the lane is not written back)
+                    take_back(
+                        p.i as usize,
+                        p.j as usize,
+                        &Impulses {
+                            linear: lane3(&before.linear, l),
+                            angular_i: lane3(&before.angular_i, l),
+                            angular_j: lane3(&before.angular_j, l),
+                        },
+                    );
                     continue;
                 }
                 gathered[l] = true;
@@ -1870,6 +2045,21 @@ impl Dem {
             let overlap = r_sum - d;
             let touching = overlap.gt(zero);
             let solved = LaneMask::from_bools(gathered) & d.ne(zero) & (touching | LaneMask::from_bools([path; LANES]));
+            if warm {
+                // the warm start's impulses taken back first, as in `relax`
+                before.negated().apply(&mut bi, &mut bj);
+                for (l, k) in (from..to).enumerate() {
+                    if gathered[l] && !solved.lane(l) {
+                        // (not written back: taken back on the grains themselves)
+                        let b = Impulses {
+                            linear: lane3(&before.linear, l),
+                            angular_i: lane3(&before.angular_i, l),
+                            angular_j: lane3(&before.angular_j, l),
+                        };
+                        take_back(pairs[k].i as usize, pairs[k].j as usize, &b);
+                    }
+                }
+            }
             let n = unit_normal(d_vec, d);
             if path {
                 let u = (bi.v[0] - bj.v[0]) * n[0] + (bi.v[1] - bj.v[1]) * n[1] + (bi.v[2] - bj.v[2]) * n[2];
@@ -1881,6 +2071,8 @@ impl Dem {
             }
             // (a pair just apart takes only the normal dissipation)
             let (vi_normal, vj_normal) = (bi.v, bj.v);
+            // (and the spins as they are: changed only by a warm start taken back)
+            let (wi_normal, wj_normal) = (bi.w, bj.w);
             if pass > 0 {
                 before.negated().apply(&mut bi, &mut bj);
             }
@@ -1896,6 +2088,7 @@ impl Dem {
                 let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
                 if !touching.lane(l) {
                     (*vi, *vj) = (lane3(&vi_normal, l), lane3(&vj_normal, l));
+                    (*wi, *wj) = (lane3(&wi_normal, l), lane3(&wj_normal, l));
                     continue;
                 }
                 (*vi, *wi, *vj, *wj) = (lane3(&bi.v, l), lane3(&bi.w, l), lane3(&bj.v, l), lane3(&bj.w, l));
@@ -1907,6 +2100,14 @@ impl Dem {
                         angular_i: lane3(&imp.angular_i, l),
                         angular_j: lane3(&imp.angular_j, l),
                     };
+                    if keep_sums {
+                        let old = Impulses {
+                            linear: lane3(&before.linear, l),
+                            angular_i: lane3(&before.angular_i, l),
+                            angular_j: lane3(&before.angular_j, l),
+                        };
+                        add_sums(i, j, s, (pass > 0).then_some(&old));
+                    }
                 }
                 let any = y.sliding.lane(l) || y.twisting.lane(l) || y.rolling.lane(l);
                 if any && !yielded.is_empty() {

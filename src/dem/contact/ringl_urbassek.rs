@@ -40,6 +40,8 @@ pub struct ContactLaw {
     pub normal_dissipation: crate::config::NormalDissipation,
     /// Gauss–Seidel sweeps of the implicit dampers per step (`dem.damper_sweeps`).
     pub damper_sweeps: u32,
+    /// The damper sweep started from the last step's impulses (`dem.damper_warm_start`).
+    pub damper_warm_start: bool,
     /// The step while nothing is fast, as a multiple of the DEM's step
     /// (`dem.quiet_step_factor`; `Dem::run_quiet`).
     pub quiet_step_factor: f64,
@@ -63,6 +65,7 @@ impl ContactLaw {
             friction_integration: cfg.dem.friction_integration,
             normal_dissipation: cfg.dem.normal_dissipation,
             damper_sweeps: cfg.dem.damper_sweeps,
+            damper_warm_start: cfg.dem.damper_warm_start,
             quiet_step_factor: cfg.dem.quiet_step_factor,
             creep_step_factor: cfg.dem.creep_step_factor,
         }
