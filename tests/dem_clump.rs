@@ -70,8 +70,9 @@ fn spinning(k: usize, v: [f64; 3], w: f64) -> Grains {
 #[test]
 fn forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum() {
     // one damper sweep, and two (the second pass takes back and re-solves the
-    // impulses a clump's grains gave their clump)
-    for l in [law(), ContactLaw { damper_sweeps: 2, ..law() }] {
+    // impulses a clump's grains gave their clump), and one warm-started (the
+    // pairs on the clump's grains left out of the warm start)
+    for l in [law(), ContactLaw { damper_sweeps: 2, ..law() }, ContactLaw { damper_warm_start: true, ..law() }] {
         forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum_with(l);
     }
 }
@@ -213,8 +214,17 @@ fn a_clump_split_and_reformed_eight_times_under_a_steady_load_stays_with_the_dem
 
 #[test]
 fn loading_every_bond_past_its_caps_at_once_dissolves_the_clump_at_the_first_step() {
+    // with the cold damper sweep to the count; warm-started, the dissolved clump's
+    // first sweep is cold (its pairs were left out of the warm start) where the
+    // reference's is warm: the same to within the sweep's error
+    for warm in [false, true] {
+        dissolves_at_the_first_step_with(ContactLaw { damper_warm_start: warm, ..law() });
+    }
+}
+
+fn dissolves_at_the_first_step_with(l: ContactLaw) {
     let g = lattice(3);
-    let mut dem = Dem::new(law(), g.clone(), DT, 0.17);
+    let mut dem = Dem::new(l, g.clone(), DT, 0.17);
     dem.form_clump(&(0..27).collect::<Vec<_>>());
     // then shear it: the face x = 0 pulled along +y, the face x = max along −y
     let (lo, hi) = (g.position[0][0], g.position[26][0]);
@@ -233,13 +243,18 @@ fn loading_every_bond_past_its_caps_at_once_dissolves_the_clump_at_the_first_ste
     assert!(dem.clumps().is_empty(), "the shear is far above the caps: the clump dissolves");
     assert_eq!(dem.clumps_dissolved, 1);
     // and from there the DEM's own yield: as a DEM that never was a clump
-    let mut reference = Dem::new(law(), g, DT, 0.17);
+    let mut reference = Dem::new(l, g, DT, 0.17);
     reference.grains.external_force = dem.grains.external_force.clone();
     reference.step().unwrap();
     dem.run(200).unwrap();
     reference.run(200).unwrap();
     assert!(dem.counters.yielding_contacts > 0);
-    assert_eq!(dem.counters.yielding_contacts, reference.counters.yielding_contacts);
+    let (y, y_ref) = (dem.counters.yielding_contacts as i64, reference.counters.yielding_contacts as i64);
+    if l.damper_warm_start {
+        assert!((y - y_ref).abs() <= 2, "yielding {y} against {y_ref}");
+    } else {
+        assert_eq!(y, y_ref);
+    }
     // one step rigid under the shear: ½ (F/m) dt² ~ 4e-13 m against the 1.5e-8 m it moves in 201 steps
     let moved = max_distance(&reference.grains, &lattice(3));
     let err = max_distance(&dem.grains, &reference.grains);

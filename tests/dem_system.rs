@@ -32,17 +32,28 @@ fn small_aggregate(mass: f64, seed: u64) -> Grains {
 
 /// The default law with `n` damper sweeps per step (`dem.damper_sweeps`).
 fn with_sweeps(n: u32) -> ContactLaw {
-    ContactLaw { damper_sweeps: n, ..law() }
+    ContactLaw { damper_sweeps: n, ..cold() }
 }
 
-/// The default law with the damper sweep warm-started (`dem.damper_warm_start`).
+/// The default law with the damper sweep warm-started (`dem.damper_warm_start`,
+/// the default since 2026-12-25) and cold.
 fn warm() -> ContactLaw {
     ContactLaw { damper_warm_start: true, ..law() }
+}
+fn cold() -> ContactLaw {
+    ContactLaw { damper_warm_start: false, ..law() }
+}
+
+/// The quiet step 1.25e-8 s (the default before 2026-12-25, with the cold
+/// sweep), at which the tests of the quiet and creep steps' choices state their
+/// speeds and step counts.
+fn law_125() -> ContactLaw {
+    ContactLaw { quiet_step_factor: 1.25, ..law() }
 }
 
 #[test]
 fn isolated_cluster_conserves_momentum_and_angular_momentum() {
-    for l in [law(), with_sweeps(2), warm()] {
+    for l in [cold(), with_sweeps(2), warm()] {
         isolated_cluster_conserves_momentum_and_angular_momentum_with(l);
     }
 }
@@ -71,7 +82,7 @@ fn isolated_cluster_conserves_momentum_and_angular_momentum_with(law: ContactLaw
 
 #[test]
 fn the_parallel_force_loop_gives_the_serial_result() {
-    for l in [law(), with_sweeps(2), warm()] {
+    for l in [cold(), with_sweeps(2), warm()] {
         the_parallel_force_loop_gives_the_serial_result_with(l);
     }
 }
@@ -98,7 +109,7 @@ fn the_dem_step_in_lanes_gives_the_one_pair_at_a_time_result_to_the_bit() {
     // path), at one and two damper sweeps (the reverse pass, the impulses
     // taken back), in Morton order (the lane groups of the blocks) and in the
     // builder's order (most pairs in the colour classes)
-    for (sweeps, l) in [(1, law()), (2, with_sweeps(2)), (0, warm())] {
+    for (sweeps, l) in [(1, cold()), (2, with_sweeps(2)), (0, warm())] {
         for morton in [true, false] {
             // (~3600 grains: more than one block of the sweep, so that pairs between blocks
             // go in colour classes)
@@ -135,7 +146,7 @@ fn the_kick_inside_the_sweeps_blocks_gives_the_separate_pass_result_to_the_bit()
     // a checked step and not (the joined second half kick)
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     // (sweeps 0: one, warm-started)
-    for (sweeps, l) in [(1, law()), (2, with_sweeps(2)), (0, warm())] {
+    for (sweeps, l) in [(1, cold()), (2, with_sweeps(2)), (0, warm())] {
         // (~3600 grains: four blocks of the sweep, pairs between them)
         let mut g = small_aggregate(1.35e-6, 5);
         let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
@@ -242,39 +253,60 @@ fn the_sweep_block_size_changes_only_the_splitting() {
     // ~3,600 grains in Morton order (4 or 2 blocks) keeps its bond events within
     // 10 %, and its grains within 1 % of their largest displacement (measured:
     // 0.28 % after 600 steps; a break-up amplifies any difference, as it does
-    // the 4e-5 of another storage order in the steady load of the test above)
+    // the 4e-5 of another storage order in the steady load of the test above);
+    // cold and warm-started
     let mut g = small_aggregate(1.35e-6, 5);
     let order = dustball::dem::system::spatial_order(&g.position, 4.0 * R);
     g = g.permuted(&order);
     for (i, f) in g.external_force.iter_mut().enumerate() {
         *f = [2e-6 * (1.0 + (i % 7) as f64), 3e-7 * (i % 3) as f64, 0.0];
     }
-    let start = g.position.clone();
-    let mut a = Dem::new(law(), g.clone(), 1e-8, 0.17);
-    let mut b = Dem::new(law(), g, 1e-8, 0.17);
-    a.set_sweep_block_grains(1024);
-    b.set_sweep_block_grains(2048);
-    a.run(600).unwrap();
-    b.run(600).unwrap();
-    assert!(a.counters.bonds_broken > 10, "too quiet a test: {:?}", a.counters);
-    let (ca, cb) = (a.counters.bonds_broken as f64, b.counters.bonds_broken as f64);
-    assert!((ca - cb).abs() <= 0.1 * ca.max(cb), "bonds broken {ca} against {cb}");
-    let moved =
-        start.iter().zip(&a.grains.position).map(|(s, x)| (0..3).map(|k| (x[k] - s[k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
-    assert!(moved > 0.0);
-    let worst = a
-        .grains
-        .position
-        .iter()
-        .zip(&b.grains.position)
-        .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
-        .fold(0.0, f64::max);
-    assert!(worst > 0.0, "no difference at all: the block size did not reach the sweep");
-    assert!(worst <= 1e-2 * moved, "{worst:e} of a displacement {moved:e}");
-    eprintln!(
-        "block 1024 against 2048: bonds broken {ca} / {cb}, largest position difference {:.2e} of the largest displacement",
-        worst / moved
+    for l in [cold(), warm()] {
+        let start = g.position.clone();
+        let mut a = Dem::new(l, g.clone(), 1e-8, 0.17);
+        let mut b = Dem::new(l, g.clone(), 1e-8, 0.17);
+        a.set_sweep_block_grains(1024);
+        b.set_sweep_block_grains(2048);
+        a.run(600).unwrap();
+        b.run(600).unwrap();
+        assert!(a.counters.bonds_broken > 10, "too quiet a test: {:?}", a.counters);
+        let (ca, cb) = (a.counters.bonds_broken as f64, b.counters.bonds_broken as f64);
+        assert!((ca - cb).abs() <= 0.1 * ca.max(cb), "bonds broken {ca} against {cb}");
+        let moved =
+            start.iter().zip(&a.grains.position).map(|(s, x)| (0..3).map(|k| (x[k] - s[k]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        assert!(moved > 0.0);
+        let worst = a
+            .grains
+            .position
+            .iter()
+            .zip(&b.grains.position)
+            .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        let rms = (a
+            .grains
+            .position
+            .iter()
+            .zip(&b.grains.position)
+            .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).powi(2)).sum::<f64>())
+            .sum::<f64>()
+            / a.grains.len() as f64)
+            .sqrt();
+        eprintln!(
+        "warm {}: block 1024 against 2048: bonds broken {ca} / {cb}, largest position difference {:.2e} of the largest displacement, rms {:.2e}",
+        l.damper_warm_start,
+        worst / moved, rms / moved
     );
+        assert!(worst > 0.0, "no difference at all: the block size did not reach the sweep");
+        if l.damper_warm_start {
+            // (warm-started, measured: 780 against 781 bonds broken, and that one bond
+            // sends grains on other paths: the largest difference 4.7e-2, the rms 9.5e-4;
+            // under a steady load it depends less on the order than the cold sweep:
+            // more_damper_sweeps_make_the_step_less_dependent_on_the_pair_order)
+            assert!(rms <= 1e-2 * moved && worst <= 0.1 * moved, "warm: {worst:e} (rms {rms:e}) of a displacement {moved:e}");
+        } else {
+            assert!(worst <= 1e-2 * moved, "{worst:e} of a displacement {moved:e}");
+        }
+    }
 }
 
 #[test]
@@ -377,7 +409,7 @@ fn a_warm_started_sweep_is_nearer_the_coupled_backward_euler_step_than_a_cold_on
             dem.grains
         };
         let reference = after(ContactLaw { damper_sweeps: 8, ..warm() });
-        let (cold, hot, two) = (after(law()), after(warm()), after(with_sweeps(2)));
+        let (cold, hot, two) = (after(cold()), after(warm()), after(with_sweeps(2)));
         let dist = |a: &Grains| -> f64 {
             (0..a.len()).map(|i| (0..3).map(|k| (a.velocity[i][k] - reference.velocity[i][k]).powi(2)).sum::<f64>()).sum::<f64>().sqrt()
         };
@@ -666,9 +698,9 @@ fn more_damper_sweeps_make_the_step_less_dependent_on_the_pair_order() {
     }
     let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
     let order = dustball::dem::system::spatial_order(&g.position, 2.0 * r_max);
-    let apart = |n: u32| {
-        let mut a = Dem::new(with_sweeps(n), g.clone(), 1e-8, 0.17);
-        let mut b = Dem::new(with_sweeps(n), g.permuted(&order), 1e-8, 0.17);
+    let apart_with = |l: ContactLaw| {
+        let mut a = Dem::new(l, g.clone(), 1e-8, 0.17);
+        let mut b = Dem::new(l, g.permuted(&order), 1e-8, 0.17);
         a.run(500).unwrap();
         b.run(500).unwrap();
         let sq = |x: f64| x * x;
@@ -680,10 +712,12 @@ fn more_damper_sweeps_make_the_step_less_dependent_on_the_pair_order() {
             .sum();
         (diff / moved).sqrt()
     };
-    let (one, two, eight) = (apart(1), apart(2), apart(8));
-    println!("order dependence: 1 sweep {one:e}, 2 sweeps {two:e}, 8 sweeps {eight:e}");
+    let apart = |n: u32| apart_with(with_sweeps(n));
+    let (one, two, eight, warm) = (apart(1), apart(2), apart(8), apart_with(warm()));
+    println!("order dependence: 1 sweep {one:e}, 2 sweeps {two:e}, 8 sweeps {eight:e}, 1 warm-started {warm:e}");
     assert!(one > 1e-3, "one sweep should depend on the order: {one:e}");
     assert!(two < 0.85 * one && eight < 0.2 * one, "{one:e} {two:e} {eight:e}");
+    assert!(warm < 0.2 * one, "the warm-started sweep: {warm:e} against {one:e}");
 }
 
 /// Two grains 2 µm apart (within the skin) closing at `speed` (m/s).
@@ -698,8 +732,9 @@ fn closing_pair(speed: f64) -> Grains {
 #[test]
 fn the_quiet_step_is_taken_only_while_no_pair_approaches_fast() {
     // (the creep step off: it is taken before the quiet step where it can be)
-    let law = ContactLaw { creep_step_factor: 1.0, ..law() };
-    assert_eq!(law.quiet_step_factor, 1.25, "the default of dem.quiet_step_factor");
+    let defaults = law();
+    assert_eq!((defaults.quiet_step_factor, defaults.damper_warm_start), (2.5, true), "the defaults");
+    let law = ContactLaw { creep_step_factor: 1.0, ..law_125() };
     // at rest, or closing slowly: 400 steps' flight in 320 steps of 1.25e-8 s
     for speed in [0.0, 0.3] {
         let mut dem = Dem::new(law, closing_pair(speed), 1e-8, 0.17);
@@ -726,17 +761,22 @@ fn the_quiet_step_is_taken_only_while_no_pair_approaches_fast() {
 fn the_speed_the_quiet_step_allows_is_a_third_of_what_it_resolves() {
     // 1.25e-8 s resolves a head-on impact of two 25 µm grains up to ~5-6 m/s in 3.5
     // steps to the deepest overlap: quiet below a third of that, not above
-    let law = law();
+    let law = law_125();
     let quiet = |speed: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(1.25e-8);
     assert!(quiet(1.0) && quiet(1.5));
     assert!(!quiet(2.5) && !quiet(10.0));
     // pairs that part are never fast
     assert!(quiet(-10.0));
+    // the default quiet step, 2.5e-8 s: the speed it allows falls as the step's
+    // fifth power, 32 times: a few cm/s
+    let quiet = |speed: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(2.5e-8);
+    assert!(quiet(0.0) && quiet(0.03) && quiet(-10.0));
+    assert!(!quiet(0.1) && !quiet(1.0));
 }
 
 #[test]
 fn the_creep_step_is_taken_while_every_pair_creeps() {
-    let law = law();
+    let law = law_125();
     assert_eq!(law.creep_step_factor, 5.0, "the default of dem.creep_step_factor");
     // 5e-8 s resolves a head-on impact of two 25 µm grains up to ~5-7 mm/s in 3.5 steps:
     // creeping below a third of that, not above
@@ -776,7 +816,7 @@ fn pushed_pair() -> Grains {
 
 #[test]
 fn a_creep_step_that_meets_an_impact_is_taken_again_at_the_quiet_step_to_the_bit() {
-    let law = law();
+    let law = law_125();
     // at rest at the start, so the creep step is tried; 5e-8 s cannot resolve the 1 m/s impact
     let mut creep_only = Dem::new(law, pushed_pair(), 5e-8, 0.17);
     assert!(creep_only.quiet(5e-8));
@@ -806,7 +846,17 @@ fn an_aggregate_compressed_at_the_creep_step_has_the_first_order_error_of_its_st
     // The implicit dampers are backward Euler: exact for steady creep, first
     // order in the step for the onset. Measured: the default 1e-8 s 1.5 % of the
     // deformation off, the creep step (5e-8 s) 8.4 %; against 1e-9 s 2.9 % and
-    // 9.7 % (docs/validation.md, "The creep step")
+    // 9.7 % (docs/validation.md, "The creep step"), with the cold damper sweep.
+    // Warm-started (the default since 2026-12-25), against its own 5e-9 s: 3.4e-5
+    // and 3.7e-4, so most of the cold figures was the one sweep's bias; the creep
+    // step's error is still the larger, ten times the base step's
+    for l in [cold(), warm()] {
+        compressed_at_the_creep_step_with(l);
+    }
+}
+
+fn compressed_at_the_creep_step_with(law_: ContactLaw) {
+    let law = || ContactLaw { quiet_step_factor: 1.25, ..law_ };
     let g0 = small_aggregate(1e-7, 3);
     let n = g0.len();
     let c: [f64; 3] = std::array::from_fn(|d| g0.position.iter().map(|p| p[d]).sum::<f64>() / n as f64);
@@ -832,7 +882,12 @@ fn an_aggregate_compressed_at_the_creep_step_has_the_first_order_error_of_its_st
     let (e_base, e_creep) =
         (rms(&base.grains.position, &fine.grains.position) / moved, rms(&creep.grains.position, &fine.grains.position) / moved);
     assert!(moved > 5e-8, "the aggregate deforms: {moved:e} m");
-    assert!(e_base < 0.03, "the base step: {e_base:.3e} of the deformation");
-    assert!(e_creep > e_base && e_creep < 0.12 && e_creep < 8.0 * e_base, "the creep step: {e_creep:.3e} against {e_base:.3e}");
+    println!("warm {}: the base step {e_base:.3e}, the creep step {e_creep:.3e} of the deformation", law_.damper_warm_start);
+    if law_.damper_warm_start {
+        assert!(e_base < 2e-4 && e_creep > e_base && e_creep < 2e-3, "warm: the creep step {e_creep:.3e} against {e_base:.3e}");
+    } else {
+        assert!(e_base < 0.03, "the base step: {e_base:.3e} of the deformation");
+        assert!(e_creep > e_base && e_creep < 0.12 && e_creep < 8.0 * e_base, "the creep step: {e_creep:.3e} against {e_base:.3e}");
+    }
     assert_eq!((creep.counters.bonds_broken, creep.counters.bonds_formed), (base.counters.bonds_broken, base.counters.bonds_formed));
 }

@@ -152,32 +152,38 @@ fn a_step_past_the_limit_is_detected_and_named() {
 #[test]
 fn hard_cases_at_the_quiet_step() {
     // what the quiet step (dem.quiet_step_factor × the default step) is taken for: a
-    // grazing 1 m/s contact (quiet: below a third of what 1.25e-8 s resolves) and a
-    // pile relaxing from twice the equilibrium overlap, at 1.25e-8 s
-    let l = law();
-    let quiet_dt = l.quiet_step_factor * default_dt();
-    assert_eq!(quiet_dt, 1.25e-8);
-    let grazing = Collision {
-        radius_i_m: R,
-        radius_j_m: R,
-        density_kg_m3: RHO,
-        speed_m_s: 1.0,
-        impact_parameter_m: 0.999 * 2.0 * R,
-        time_step_s: quiet_dt,
-        max_time_s: 2e-5,
-    };
-    let g = collide(&l, &grazing).unwrap();
-    assert!(g.kinetic_energy_ratio.is_finite() && g.kinetic_energy_ratio <= 1.0 + 1e-9, "{g:?}");
-    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(R, R));
-    let a = 2.0 * R - 2.0 * eq;
-    let pos: Vec<[f64; 3]> = (0..27).map(|k| [(k % 3) as f64 * a, ((k / 3) % 3) as f64 * a, (k / 9) as f64 * a]).take(20).collect();
-    let mut dem = Dem::new(l, Grains::new(pos, vec![R; 20], RHO), default_dt(), 0.17);
-    // 1 ms in transient steps of 500 default steps, as the coupled stage takes them
-    let taken: u64 = (0..200).map(|_| dem.run_quiet(500).unwrap()).sum();
-    assert!(taken < 200 * 500, "the pile never took the quiet step ({taken} steps)");
-    assert!((dem.time_s / 1e-3 - 1.0).abs() < 1e-9, "{} s", dem.time_s);
-    let c = contacts(&dem.grains.position, &dem.grains.radius);
-    assert!(components(20, &c).iter().all(|&x| x == 0), "the pile fell apart");
-    let worst = c.iter().map(|x| (x.2 / eq - 1.0).abs()).fold(0.0, f64::max);
-    assert!(worst < 0.05, "overlaps not relaxed: worst {worst}");
+    // grazing contact below a third of what the step resolves (1 m/s at 1.25e-8 s,
+    // the default before 2026-12-25; 3 cm/s at the default 2.5e-8 s) and a pile
+    // relaxing from twice the equilibrium overlap, taking the quiet step
+    assert_eq!(law().quiet_step_factor * default_dt(), 2.5e-8, "the default quiet step");
+    for (factor, speed) in [(1.25, 1.0), (2.5, 0.03)] {
+        let l = ContactLaw { quiet_step_factor: factor, ..law() };
+        let quiet_dt = factor * default_dt();
+        let mut pair = Grains::new(vec![[0.0; 3], [2.0 * R + 1e-6, 0.0, 0.0]], vec![R, R], RHO);
+        pair.velocity[0] = [speed, 0.0, 0.0];
+        assert!(Dem::new(l, pair, default_dt(), 0.17).quiet(quiet_dt), "{speed} m/s is quiet at {quiet_dt:e} s");
+        let grazing = Collision {
+            radius_i_m: R,
+            radius_j_m: R,
+            density_kg_m3: RHO,
+            speed_m_s: speed,
+            impact_parameter_m: 0.999 * 2.0 * R,
+            time_step_s: quiet_dt,
+            max_time_s: 2e-5 / speed.min(1.0),
+        };
+        let g = collide(&l, &grazing).unwrap();
+        assert!(g.kinetic_energy_ratio.is_finite() && g.kinetic_energy_ratio <= 1.0 + 1e-9, "{quiet_dt:e} s: {g:?}");
+        let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(R, R));
+        let a = 2.0 * R - 2.0 * eq;
+        let pos: Vec<[f64; 3]> = (0..27).map(|k| [(k % 3) as f64 * a, ((k / 3) % 3) as f64 * a, (k / 9) as f64 * a]).take(20).collect();
+        let mut dem = Dem::new(l, Grains::new(pos, vec![R; 20], RHO), default_dt(), 0.17);
+        // 1 ms in transient steps of 500 default steps, as the coupled stage takes them
+        let taken: u64 = (0..200).map(|_| dem.run_quiet(500).unwrap()).sum();
+        assert!(taken < 200 * 500, "{quiet_dt:e} s: the pile never took the quiet step ({taken} steps)");
+        assert!((dem.time_s / 1e-3 - 1.0).abs() < 1e-9, "{} s", dem.time_s);
+        let c = contacts(&dem.grains.position, &dem.grains.radius);
+        assert!(components(20, &c).iter().all(|&x| x == 0), "{quiet_dt:e} s: the pile fell apart");
+        let worst = c.iter().map(|x| (x.2 / eq - 1.0).abs()).fold(0.0, f64::max);
+        assert!(worst < 0.05, "{quiet_dt:e} s: overlaps not relaxed: worst {worst}");
+    }
 }

@@ -421,17 +421,25 @@ pub struct Dem {
     /// (scaled to the new step) instead of from none: every pair is re-solved
     /// against the others' current impulses, as in a later sweep, so one sweep
     /// leaves the error of the change over a step rather than of the whole
-    /// impulse (docs/model.md, "Warm-started damper sweep"). Default false.
+    /// impulse (docs/model.md, "The warm-started damper sweep"). Default true
+    /// (since 2026-12-25): on the breaking aggregate one warm sweep breaks
+    /// +2.0 ± 1.0 bonds against the reference's 158.9, the cold one −7.5 ± 2.3,
+    /// and it holds the bias at the 2.5e-8 s quiet step (+2.4 ± 1.4; cold
+    /// −12.5); false is the cold sweep (docs/validation.md).
     pub damper_warm_start: bool,
     /// The DEM's step while nothing is fast, as a multiple of `time_step_s` (–),
     /// implicit friction only. Each transient step of the coupled stage covers
     /// the same flight time; it is taken in steps of `quiet_step_factor ×
     /// time_step_s` when no pair within the neighbour lists approaches faster
     /// than a third of the speed such a step resolves (3.5 steps to the deepest
-    /// overlap of a Hertz impact), else in steps of `time_step_s`. Default 1.25:
-    /// the break-up and two-grain checks at 1.25e-8 s stay within their
-    /// tolerances (docs/validation.md, "The quiet step"); 1 keeps the step fixed
-    /// (reference runs, and no creep step either). 1 to 4.
+    /// overlap of a Hertz impact), else in steps of `time_step_s`. Default 2.5
+    /// (since 2026-12-25; 1.25 before): with the warm-started damper sweep the
+    /// breaking aggregate at 2.5e-8 s breaks +2.4 ± 1.4 bonds against the
+    /// reference, and draconid96's break-up runs 1.7 times faster than at
+    /// 1.25e-8 s with the cold sweep (docs/validation.md and docs/benchmarks.md,
+    /// "The warm-started damper sweep"); with the cold sweep take 1.25 (2.5
+    /// cold: −12.5 bonds). 1 keeps the step fixed (reference runs, and no creep
+    /// step either). 1 to 4.
     pub quiet_step_factor: f64,
     /// The DEM's step while every pair creeps, as a multiple of `time_step_s`
     /// (–), tried before `quiet_step_factor` by the same test: no pair within
@@ -492,8 +500,8 @@ impl Default for Dem {
             friction_integration: FrictionIntegration::Implicit,
             normal_dissipation: NormalDissipation::Path,
             damper_sweeps: 1,
-            damper_warm_start: false,
-            quiet_step_factor: 1.25,
+            damper_warm_start: true,
+            quiet_step_factor: 2.5,
             creep_step_factor: 5.0,
         }
     }

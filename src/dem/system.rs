@@ -1609,7 +1609,7 @@ impl Dem {
         // (`friction_sweep`): a block's grains are kicked just before its pairs are
         // swept, by the task that sweeps them, and the pairs between blocks come after
         // every block (the same operations on each grain, so the same bits)
-        // a warm-started sweep (`dem.damper_warm_start`, without clumps) has the last
+        // a warm-started sweep (`dem.damper_warm_start`) has the last
         // step's impulses added to the velocities after the kick, before the sweep
         let warm = self.prepare_warm_start(dt);
         let fused = self.kick_in_sweep && self.clumps.is_empty() && self.blocks_cover_the_grains();
@@ -1752,17 +1752,25 @@ impl Dem {
         }
     }
 
-    /// Whether this step's damper sweep is warm-started (`dem.damper_warm_start`,
-    /// without clumps): the impulses each pair took in the last step, scaled to
+    /// The next damper sweep cold (the stored impulses and their sums dropped).
+    pub(crate) fn clear_warm_start(&mut self) {
+        self.damper_imp.clear();
+        self.warm_p.clear();
+        self.warm_l.clear();
+    }
+
+    /// Whether this step's damper sweep is warm-started (`dem.damper_warm_start`):
+    /// the impulses each pair took in the last step, scaled to
     /// the step `dt` (a steady load's impulse is its force times the step), are
     /// added to the velocities of its grains at the first kick (from the per-grain
     /// sums `warm_p`, `warm_l`), and the sweep takes each pair's back first, then
     /// solves the pair again or drops them (a pair it does not solve: apart, or
-    /// no longer bonded). Otherwise the sums are cleared.
+    /// no longer bonded). A pair on a clump's grain is left out (solved cold:
+    /// its impulses go to the clump, not to the grain's velocity). Otherwise
+    /// the sums are cleared.
     fn prepare_warm_start(&mut self, dt: f64) -> bool {
         let n = self.grains.len();
-        let warm =
-            self.law.damper_warm_start && self.clumps.is_empty() && self.damper_imp.len() == self.pairs.len() && self.warm_p.len() == n;
+        let warm = self.law.damper_warm_start && self.damper_imp.len() == self.pairs.len() && self.warm_p.len() == n;
         if !warm {
             self.warm_p = vec![[0.0; 3]; n];
             self.warm_l = vec![[0.0; 3]; n];
@@ -1899,7 +1907,10 @@ impl Dem {
                 None => Impulses::default(),
             };
             let p = &pairs[k as usize];
-            take_back(p.i as usize, p.j as usize, &before);
+            let on_clump = clumped && (clump_of[p.i as usize] != NO_CLUMP || clump_of[p.j as usize] != NO_CLUMP);
+            if !on_clump {
+                take_back(p.i as usize, p.j as usize, &before);
+            }
             // (a pair just apart still takes the second half of its last step)
             let due = path && normal[k as usize].last >= 0.0;
             if !(p.in_contact || due) {
@@ -1919,7 +1930,6 @@ impl Dem {
             let (vi, wi, vj, wj) = unsafe { (&mut *pv.at(i), &mut *pw.at(i), &mut *pv.at(j), &mut *pw.at(j)) };
             let mut bi = Body { v: *vi, w: *wi, inv_mass: im[i], inv_inertia: ii[i] };
             let mut bj = Body { v: *vj, w: *wj, inv_mass: im[j], inv_inertia: ii[j] };
-            let on_clump = clumped && (clump_of[i] != NO_CLUMP || clump_of[j] != NO_CLUMP);
             let n = unit_normal(d_vec, d);
             if path {
                 // the normal dissipation of Eq. 25, as the impulse of the path
@@ -1977,7 +1987,7 @@ impl Dem {
             }
             if let Some(s) = slot {
                 *s = imp;
-                if keep_sums {
+                if keep_sums && !on_clump {
                     add_sums(i, j, &imp, (pass > 0).then_some(&before));
                 }
             }

@@ -176,6 +176,9 @@ impl Dem {
             }
         }
         self.clump_wake = (0..self.clumps.len()).map(|_| AtomicBool::new(false)).collect();
+        // (the warm start of the damper sweep leaves out the pairs on a clump's grain:
+        // with the clumps changed, the next sweep starts cold)
+        self.clear_warm_start();
         self.rebuild();
         self.compute_forces(None);
         self.gather_clumps();
