@@ -34,56 +34,65 @@ import pandas as pd
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release"
 OUT = ROOT / "runs" / os.environ.get("DUSTBALL_BREAKUP_DIR", "dem_step_breakup")
+# The schemes below the default were measured with the cold damper sweep and the
+# quiet step 1.25e-8 s (the defaults before 2026-12-25's sixteenth session): they
+# keep them, ahead of their own settings.
+COLD = ["dem.damper_warm_start=false", "dem.quiet_step_factor=1.25"]
 SCHEMES = {
     # (since 2026-12-22, eleventh session: 1.25e-8 s while no pair approaches fast, dem.quiet_step_factor)
     # (since 2026-12-22, fifteenth session: also 5e-8 s while every pair creeps, dem.creep_step_factor)
+    # (since 2026-12-25, sixteenth session: the damper sweep warm-started, and 2.5e-8 s while no pair approaches fast)
     "default (implicit, path, 1e-8 s)": ['coupling.mechanics="dem"'],
+    # the default before the warm start: the cold sweep, 1.25e-8 s while no pair approaches fast
+    "cold (implicit, path, 1e-8 s, cold sweep, quiet step 1.25e-8 s)": ['coupling.mechanics="dem"', *COLD],
     # the default before the creep step: 1.25e-8 s while no pair approaches fast, else 1e-8 s
-    "nocreep (implicit, path, 1e-8 s, quiet step only)": ['coupling.mechanics="dem"', "dem.creep_step_factor=1"],
+    "nocreep (implicit, path, 1e-8 s, quiet step only)": [*COLD, 'coupling.mechanics="dem"', "dem.creep_step_factor=1"],
     # a middle rung: 2.5e-8 s where no pair approaches faster than ~2 cm/s (the quiet test at 2.5e-8 s)
-    "quiet25 (implicit, path, 1e-8 s, quiet step 2.5e-8 s, creep step 5e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=2.5"],
+    "quiet25 (implicit, path, 1e-8 s, quiet step 2.5e-8 s, creep step 5e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=2.5"],
     # the default before the quiet step: every step 1e-8 s
-    "fixed (implicit, path, 1e-8 s, no quiet step)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1"],
-    "reference (explicit, 1e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9",
+    "fixed (implicit, path, 1e-8 s, no quiet step)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=1"],
+    "reference (explicit, 1e-9 s)": [*COLD, 'coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9",
                                      "coupling.dem_steps_per_transient_step=5000"],
     # the default scheme at the paper's step: what the step alone changes
-    "fine (implicit, path, 1e-9 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9", "coupling.dem_steps_per_transient_step=5000"],
-    "half (implicit, path, 5e-9 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
+    "fine (implicit, path, 1e-9 s)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1e-9", "coupling.dem_steps_per_transient_step=5000"],
+    "half (implicit, path, 5e-9 s)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
     # the paper's explicit dampers at 2e-9 s: is the deficit the step's or the implicit dampers'?
-    "explicit2 (explicit, 2e-9 s)": ['coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=2e-9",
+    "explicit2 (explicit, 2e-9 s)": [*COLD, 'coupling.mechanics="dem"', 'dem.friction_integration="explicit"', "dem.quiet_step_factor=1", "dem.time_step_s=2e-9",
                                      "coupling.dem_steps_per_transient_step=2500"],
     # the default step with a symmetric Gauss–Seidel damper sweep (forward, then reverse)
-    "sgs (implicit, path, 2 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2"],
-    "sgs4 (implicit, path, 4 damper sweeps, 1e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4"],
-    "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
+    "sgs (implicit, path, 2 damper sweeps, 1e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.damper_sweeps=2"],
+    "sgs4 (implicit, path, 4 damper sweeps, 1e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.damper_sweeps=4"],
+    "sgs2 (implicit, path, 2 damper sweeps, 2e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.damper_sweeps=2", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                         "coupling.dem_steps_per_transient_step=250"],
     # is the 2e-8 s deficit the sweeps' convergence (the coupling dt η/m doubles)?
-    "sgs4at2 (implicit, path, 4 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=4", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
+    "sgs4at2 (implicit, path, 4 damper sweeps, 2e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.damper_sweeps=4", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                            "coupling.dem_steps_per_transient_step=250"],
-    "sgs8at2 (implicit, path, 8 damper sweeps, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_sweeps=8", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
+    "sgs8at2 (implicit, path, 8 damper sweeps, 2e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.damper_sweeps=8", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                            "coupling.dem_steps_per_transient_step=250"],
     # issue 16: the flow's noise in the DEM phase (a quarter of the scene's molecules per solution)
-    "m4 (implicit, path, 1e-8 s, 1/4 of the molecules)": ['coupling.mechanics="dem"', "flow.molecules=12500"],
+    "m4 (implicit, path, 1e-8 s, 1/4 of the molecules)": [*COLD, 'coupling.mechanics="dem"', "flow.molecules=12500"],
     # one sweep between the default step and 2e-8 s (issue 14, eleventh session: an adaptive step?)
-    "fwd125 (implicit, path, 1 damper sweep, 1.25e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1.25e-8",
+    "fwd125 (implicit, path, 1 damper sweep, 1.25e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1.25e-8",
                                                             "coupling.dem_steps_per_transient_step=400"],
-    "fwd15 (implicit, path, 1 damper sweep, 1.5e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1.5e-8",
+    "fwd15 (implicit, path, 1 damper sweep, 1.5e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=1.5e-8",
                                                           "coupling.dem_steps_per_transient_step=333"],
-    "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
+    "fwd2 (implicit, path, 1 damper sweep, 2e-8 s)": [*COLD, 'coupling.mechanics="dem"', "dem.quiet_step_factor=1", "dem.time_step_s=2e-8", "coupling.dem_steps_per_transient_step=250"],
     # the default before the path dissipation (issue 14, fifth session)
-    "predicted (implicit, predicted, 5e-9 s)": ['coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9",
+    "predicted (implicit, predicted, 5e-9 s)": [*COLD, 'coupling.mechanics="dem"', 'dem.normal_dissipation="predicted"', "dem.quiet_step_factor=1", "dem.time_step_s=5e-9",
                                                 "coupling.dem_steps_per_transient_step=1000"],
     # issue 16 (sixteenth session): the damper sweep started from the last step's impulses
-    "warm (implicit, path, 1e-8 s, warm-started sweep)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true"],
+    "warm (implicit, path, 1e-8 s, warm-started sweep, quiet step 1.25e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=1.25"],
     "warm25 (implicit, path, warm-started sweep, quiet step 2.5e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=2.5"],
     "warm4 (implicit, path, warm-started sweep, quiet step 4e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=4"],
     "warm3 (implicit, path, warm-started sweep, quiet step 3e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=3"],
     "warm2 (implicit, path, warm-started sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                             "coupling.dem_steps_per_transient_step=250"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
-    "partial-rigid (implicit, path, 1e-8 s)": ['coupling.mechanics="partial-rigid"'],
+    "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters
-    "ballistic-only (partial-rigid, no clusters, 1e-8 s)": ['coupling.mechanics="partial-rigid"', "coupling.partial_rigid_clusters=false"],
+    # partial-rigid with the defaults of 2026-12-25 (the warm start leaves out the pairs on a clump's grain)
+    "prwarm (partial-rigid, warm-started sweep, quiet step 2.5e-8 s)": ['coupling.mechanics="partial-rigid"'],
+    "ballistic-only (partial-rigid, no clusters, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"', "coupling.partial_rigid_clusters=false"],
 }
 SHORT = {name.split(" ")[0]: name for name in SCHEMES}
 COLS = ["bonds_broken", "bonds_formed", "supercritical_collisions", "fragments", "largest_fragment_grains", "porosity",

@@ -4,9 +4,10 @@
 # molecules to keep it to a minute) run whole, and run again killed (SIGKILL)
 # KILL_S s in and resumed; the two runs' entry_history.parquet and
 # separated.parquet must be equal, wall times aside (KILL_S: when to kill;
-# 4.5 s by default since the DEM's creep step (2026-12-22, fifteenth
-# session): the stage's run takes 5.4 s on machine B, 3.1 s of it in the
-# DEM; 8 s in Morton order before, 14 s before that). The DEM phase reaches a
+# 6 s by default since 2026-12-25: at 4.5 s no checkpoint had been written
+# yet on machine B that day, with the warm-started damper sweep; 4.5 s after
+# the DEM's creep step (2026-12-22, fifteenth session: the stage's run took
+# 5.4 s, 3.1 s of it in the DEM); 8 s in Morton order before, 14 s before). The DEM phase reaches a
 # boundary (where checkpoints are written) every coupling.dem_boundary_interval_s
 # of flight, here 1e-5 s, and a checkpoint every 3 s of wall time.
 # Usage: bash scripts/resume_check_draconid96.sh   (after cargo build --release)
@@ -21,10 +22,10 @@ for d in whole killed; do rm -rf runs/resume_d96/$d; mkdir -p runs/resume_d96/$d
 target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/whole "${S[@]}" > runs/resume_d96/whole.log 2>&1
 target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/killed "${S[@]}" > runs/resume_d96/killed.log 2>&1 &
 pid=$!
-sleep "${KILL_S:-4.5}"
-kill -9 $pid 2> /dev/null && echo "killed ${KILL_S:-4.5} s in" || { echo "the run ended before it was killed: lengthen it"; exit 1; }
+sleep "${KILL_S:-6}"
+kill -9 $pid 2> /dev/null && echo "killed ${KILL_S:-6} s in" || { echo "the run ended before it was killed: lengthen it"; exit 1; }
 wait $pid 2> /dev/null || true
-[ -f runs/resume_d96/killed/entry_checkpoint.bin ] || { echo "no checkpoint within ${KILL_S:-4.5} s"; exit 1; }
+[ -f runs/resume_d96/killed/entry_checkpoint.bin ] || { echo "no checkpoint within ${KILL_S:-6} s"; exit 1; }
 target/release/dustball-entry --scene draconid96 --run-dir runs/resume_d96/killed "${S[@]}" --resume > runs/resume_d96/resumed.log 2>&1
 grep -q '"resumed": true' runs/resume_d96/resumed.log
 .venv/bin/python - <<'PY'

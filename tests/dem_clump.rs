@@ -72,7 +72,8 @@ fn forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum() {
     // one damper sweep, and two (the second pass takes back and re-solves the
     // impulses a clump's grains gave their clump), and one warm-started (the
     // pairs on the clump's grains left out of the warm start)
-    for l in [law(), ContactLaw { damper_sweeps: 2, ..law() }, ContactLaw { damper_warm_start: true, ..law() }] {
+    let cold = ContactLaw { damper_warm_start: false, ..law() };
+    for l in [cold, ContactLaw { damper_sweeps: 2, ..cold }, ContactLaw { damper_warm_start: true, ..law() }] {
         forming_and_dissolving_a_clump_keeps_momentum_and_angular_momentum_with(l);
     }
 }

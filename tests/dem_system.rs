@@ -313,14 +313,29 @@ fn the_sweep_block_size_changes_only_the_splitting() {
 fn a_second_damper_sweep_leaves_an_isolated_pair_as_one_sweep_does() {
     // one pair: its own backward-Euler solve is the coupled one, so the reverse
     // pass (take back, solve again) is a fixed point: the steady creep stays F/η
+    an_isolated_pair_moves_alike(with_sweeps(1), with_sweeps(2));
+}
+
+#[test]
+fn a_warm_started_sweep_leaves_an_isolated_pair_as_a_cold_one_does() {
+    // one pair: its backward-Euler solve is exact from any start, so taking the
+    // last step's impulses back and solving again gives the cold result (the
+    // steady creep F/η) to rounding
+    an_isolated_pair_moves_alike(cold(), warm());
+}
+
+/// A bonded pair loaded below its sliding and rolling caps, 1000 steps of
+/// 1e-8 s under the laws `la` and `lb`: velocities and spins within 1e-9, the
+/// same counters.
+fn an_isolated_pair_moves_alike(la: ContactLaw, lb: ContactLaw) {
     let l = law();
     let rr = reduced_radius(R, R);
     let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
     let mut g = bonded_pair();
     g.external_force[0] = [0.0, 0.5 * l.sliding_cap(rr, eq), 0.0];
     g.external_torque[0] = [0.0, 0.0, 0.3 * l.rolling_cap(rr)];
-    let mut a = Dem::new(with_sweeps(1), g.clone(), 1e-8, 0.17);
-    let mut b = Dem::new(with_sweeps(2), g, 1e-8, 0.17);
+    let mut a = Dem::new(la, g.clone(), 1e-8, 0.17);
+    let mut b = Dem::new(lb, g, 1e-8, 0.17);
     a.run(1000).unwrap();
     b.run(1000).unwrap();
     let scale_v = norm(a.grains.velocity[0]);
@@ -361,33 +376,6 @@ fn symmetric_damper_sweeps_approach_the_coupled_backward_euler_step() {
     assert!(e1 > 0.0);
     assert!(e6 < 0.2 * e1, "the sweeps do not converge: {e6:e} against {e1:e}");
     assert!(e2 < 0.75 * e1, "two sweeps {e2:e}, one {e1:e}");
-}
-
-#[test]
-fn a_warm_started_sweep_leaves_an_isolated_pair_as_a_cold_one_does() {
-    // one pair: its backward-Euler solve is exact from any start, so taking the
-    // last step's impulses back and solving again gives the cold result (the
-    // steady creep F/η) to rounding
-    let l = law();
-    let rr = reduced_radius(R, R);
-    let eq = equilibrium_overlap(l.surface_energy, l.effective_modulus, rr);
-    let mut g = bonded_pair();
-    g.external_force[0] = [0.0, 0.5 * l.sliding_cap(rr, eq), 0.0];
-    g.external_torque[0] = [0.0, 0.0, 0.3 * l.rolling_cap(rr)];
-    let mut a = Dem::new(law(), g.clone(), 1e-8, 0.17);
-    let mut b = Dem::new(warm(), g, 1e-8, 0.17);
-    a.run(1000).unwrap();
-    b.run(1000).unwrap();
-    let scale_v = norm(a.grains.velocity[0]);
-    let scale_w = norm(a.grains.angular_velocity[0]);
-    assert!(scale_v > 0.0 && scale_w > 0.0);
-    for k in 0..3 {
-        let (dv, dw) =
-            (b.grains.velocity[0][k] - a.grains.velocity[0][k], b.grains.angular_velocity[0][k] - a.grains.angular_velocity[0][k]);
-        assert!(dv.abs() < 1e-9 * scale_v, "velocity {k}: {dv:e} of {scale_v:e}");
-        assert!(dw.abs() < 1e-9 * scale_w, "angular velocity {k}: {dw:e} of {scale_w:e}");
-    }
-    assert_eq!(a.counters, b.counters);
 }
 
 #[test]
