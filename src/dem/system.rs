@@ -1767,10 +1767,14 @@ impl Dem {
     /// solves the pair again or drops them (a pair it does not solve: apart, or
     /// no longer bonded). A pair on a clump's grain is left out (solved cold:
     /// its impulses go to the clump, not to the grain's velocity). Otherwise
-    /// the sums are cleared.
+    /// the sums start from zero.
     fn prepare_warm_start(&mut self, dt: f64) -> bool {
+        if !self.law.damper_warm_start {
+            // (no sums kept: the cold sweep)
+            return false;
+        }
         let n = self.grains.len();
-        let warm = self.law.damper_warm_start && self.damper_imp.len() == self.pairs.len() && self.warm_p.len() == n;
+        let warm = self.damper_imp.len() == self.pairs.len() && self.warm_p.len() == n;
         if !warm {
             self.warm_p = vec![[0.0; 3]; n];
             self.warm_l = vec![[0.0; 3]; n];
@@ -1806,8 +1810,9 @@ impl Dem {
     /// before its pairs are swept.
     ///
     /// `warm` (pass 0, `dem.damper_warm_start`): the velocities carry the stored
-    /// impulses of every pair that the sweep solves ([`Dem::apply_warm_start`]);
-    /// each takes its own back before it is solved, as in a later pass.
+    /// impulses of every pair off the clumps (added at the first kick,
+    /// [`Dem::prepare_warm_start`]); each takes its own back before anything
+    /// else, as in a later pass.
     fn friction_sweep(&mut self, dt: f64, pass: u32, kick: Option<Option<f64>>, warm: bool) {
         if self.damper_dt != dt || self.dampers.len() != self.pairs.len() {
             let (g, law) = (&self.grains, &self.law);
@@ -1885,8 +1890,8 @@ impl Dem {
         let path = law.path_dissipation() && pass == 0;
         let normal = &self.normal;
         // a warm start's impulses are taken back by every pair, solved or not, before
-        // anything else (their linear part is normal to n̂: the normal dissipation
-        // sees the same approach speed either way)
+        // anything else (their linear part lies in the last step's tangent plane: the
+        // normal dissipation sees nearly the same approach speed either way)
         let take_back = |i: usize, j: usize, imp: &Impulses| {
             if warm && *imp != Impulses::default() {
                 // SAFETY: the caller's exclusivity (one task per pair and its grains now)
