@@ -290,7 +290,9 @@ fn a_changed_value_or_flipped_bytes_never_pass_silently() {
     let bytes = std::fs::read(&src).unwrap();
     let (mut refusals, mut harmless) = (0, 0);
     let mut state = 0x9E3779B97F4A7C15u64;
-    for k in 0..16 {
+    // (32 flips: how many land in the footer's metadata text, which no checksum
+    // covers and no reader needs, depends on the file's layout)
+    for k in 0..32 {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
@@ -310,8 +312,8 @@ fn a_changed_value_or_flipped_bytes_never_pass_silently() {
             c => panic!("byte {pos} flipped: exit {c:?}: {}", String::from_utf8_lossy(&out.stderr)),
         }
     }
-    eprintln!("{refusals} refused, {harmless} harmless (metadata text) of 16 flips");
-    assert!(refusals >= 8, "only {refusals} of 16 flips refused");
+    eprintln!("{refusals} refused, {harmless} harmless (metadata text) of 32 flips");
+    assert!(refusals >= 12, "only {refusals} of 32 flips refused");
 }
 
 // ---------------------------------------------------------------- item 4 (one writer, one set, no stale temporaries)

@@ -435,7 +435,7 @@ pub struct Dem {
     /// overlap of a Hertz impact), else in steps of `time_step_s`. Default 2.5
     /// (since 2026-12-25; 1.25 before): with the warm-started damper sweep the
     /// breaking aggregate at 2.5e-8 s breaks +2.4 ± 1.4 bonds against the
-    /// reference, and draconid96's break-up runs 1.7 times faster than at
+    /// reference, and draconid96's break-up runs 1.4-1.8 times faster than at
     /// 1.25e-8 s with the cold sweep (docs/validation.md and docs/benchmarks.md,
     /// "The warm-started damper sweep"); with the cold sweep take 1.25 (2.5
     /// cold: −12.5 bonds). 1 keeps the step fixed (reference runs, and no creep
