@@ -58,7 +58,9 @@ fn isolated_cluster_conserves_momentum_and_angular_momentum() {
     }
 }
 
-fn isolated_cluster_conserves_momentum_and_angular_momentum_with(law: ContactLaw) {
+/// The small aggregate with random velocities (±2.5 cm/s) and spins (±1e3
+/// rad/s): bonds break and form within a few thousand steps of 1e-9 s.
+fn violent_cluster() -> Grains {
     let mut g = small_aggregate(1e-7, 3);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     for i in 0..g.len() {
@@ -67,6 +69,11 @@ fn isolated_cluster_conserves_momentum_and_angular_momentum_with(law: ContactLaw
             g.angular_velocity[i][k] = 2e3 * (rng.random::<f64>() - 0.5);
         }
     }
+    g
+}
+
+fn isolated_cluster_conserves_momentum_and_angular_momentum_with(law: ContactLaw) {
+    let g = violent_cluster();
     let (p0, l0) = (g.momentum(), g.angular_momentum());
     let scale_p: f64 = (0..g.len()).map(|i| g.mass[i] * 0.05).sum();
     let scale_l: f64 = scale_p * 1e-3;
@@ -414,14 +421,7 @@ fn the_warm_start_sums_stay_those_of_the_stored_impulses_through_breaking_and_ne
     // each pair's impulses and by the rebuild as pairs leave the lists: a
     // violent cluster (bonds broken and formed, the lists rebuilt), checked
     // every 100 steps
-    let mut g = small_aggregate(1e-7, 3);
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    for i in 0..g.len() {
-        for k in 0..3 {
-            g.velocity[i][k] = 0.05 * (rng.random::<f64>() - 0.5);
-            g.angular_velocity[i][k] = 2e3 * (rng.random::<f64>() - 0.5);
-        }
-    }
+    let g = violent_cluster();
     let mut dem = Dem::new(warm(), g, 1e-9, 0.17);
     // (a thin skin: the lists are rebuilt every few hundred steps)
     dem.skin_m = 2e-7;
