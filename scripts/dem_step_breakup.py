@@ -87,6 +87,9 @@ SCHEMES = {
     "warm3 (implicit, path, warm-started sweep, quiet step 3e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=3"],
     "warm2 (implicit, path, warm-started sweep, 2e-8 s)": ['coupling.mechanics="dem"', "dem.damper_warm_start=true", "dem.quiet_step_factor=1", "dem.time_step_s=2e-8",
                                                             "coupling.dem_steps_per_transient_step=250"],
+    # issue 16, 2026-12-25 (seventeenth session): the quiet and creep steps' test leaves out pairs apart that cannot touch within the transient step
+    "gap (implicit, path, warm-started sweep, gap-aware quiet test)": ['coupling.mechanics="dem"', "dem.quiet_gap_test=true"],
+    "nogap (implicit, path, warm-started sweep, every approaching pair in the quiet test)": ['coupling.mechanics="dem"', "dem.quiet_gap_test=false"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters

@@ -45,10 +45,12 @@ fn cold() -> ContactLaw {
 }
 
 /// The quiet step 1.25e-8 s (the default before 2026-12-25, with the cold
-/// sweep), at which the tests of the quiet and creep steps' choices state their
-/// speeds and step counts.
+/// sweep) and the quiet test of every approaching pair (`dem.quiet_gap_test`
+/// off, the default before 2026-12-25's seventeenth session), at which the
+/// tests of the quiet and creep steps' choices state their speeds and step
+/// counts.
 fn law_125() -> ContactLaw {
-    ContactLaw { quiet_step_factor: 1.25, ..law() }
+    ContactLaw { quiet_step_factor: 1.25, quiet_gap_test: false, ..law() }
 }
 
 #[test]
@@ -721,7 +723,7 @@ fn closing_pair(speed: f64) -> Grains {
 fn the_quiet_step_is_taken_only_while_no_pair_approaches_fast() {
     // (the creep step off: it is taken before the quiet step where it can be)
     let defaults = law();
-    assert_eq!((defaults.quiet_step_factor, defaults.damper_warm_start), (2.5, true), "the defaults");
+    assert_eq!((defaults.quiet_step_factor, defaults.damper_warm_start, defaults.quiet_gap_test), (2.5, true, true), "the defaults");
     let law = ContactLaw { creep_step_factor: 1.0, ..law_125() };
     // at rest, or closing slowly: 400 steps' flight in 320 steps of 1.25e-8 s
     for speed in [0.0, 0.3] {
@@ -878,4 +880,57 @@ fn compressed_at_the_creep_step_with(law_: ContactLaw) {
         assert!(e_creep > e_base && e_creep < 0.12 && e_creep < 8.0 * e_base, "the creep step: {e_creep:.3e} against {e_base:.3e}");
     }
     assert_eq!((creep.counters.bonds_broken, creep.counters.bonds_formed), (base.counters.bonds_broken, base.counters.bonds_formed));
+}
+
+#[test]
+fn the_gap_test_leaves_out_a_pair_that_cannot_touch_within_the_transient_step() {
+    let law = ContactLaw { quiet_gap_test: true, ..law_125() };
+    // closing at 1 cm/s, 2 µm apart: ten times what the creep step's test allows
+    // (1 mm/s), but at three times its speed it closes 0.15 µm of its gap in 5 µs
+    let dem = Dem::new(law, closing_pair(1e-2), 1e-8, 0.17);
+    assert!(!dem.quiet(5e-8));
+    assert!(dem.quiet_within(5e-8, 5e-6));
+    // a window in which three times its speed closes the gap (2e-6 / 3e-2 = 6.7e-5 s) counts it
+    assert!(dem.quiet_within(5e-8, 6e-5) && !dem.quiet_within(5e-8, 7e-5));
+    // run_quiet: the creep step with the gap test, the quiet step without it
+    let mut with = Dem::new(law, closing_pair(1e-2), 1e-8, 0.17);
+    assert_eq!(with.run_quiet(500).unwrap(), 100);
+    let mut without = Dem::new(ContactLaw { quiet_gap_test: false, ..law }, closing_pair(1e-2), 1e-8, 0.17);
+    assert_eq!(without.run_quiet(500).unwrap(), 400);
+    // (free flight either way: the same path to rounding)
+    for (a, b) in with.grains.position.iter().zip(&without.grains.position) {
+        assert!((0..3).all(|c| (a[c] - b[c]).abs() < 1e-18), "{a:?} {b:?}");
+    }
+    assert_eq!((with.counters.bonds_formed, with.counters.long_step_retries), (0, 0));
+    // a touching pair always counts, however short the window
+    let r = 25e-6;
+    let mut g = Grains::new(vec![[0.0; 3], [2.0 * r - 1e-8, 0.0, 0.0]], vec![r, r], 3000.0);
+    (g.velocity[0], g.velocity[1]) = ([5e-3, 0.0, 0.0], [-5e-3, 0.0, 0.0]);
+    let touching = Dem::new(law, g, 1e-8, 0.17);
+    assert!(!touching.quiet_within(5e-8, 1e-12));
+}
+
+#[test]
+fn a_pair_the_gap_test_left_out_that_touches_after_all_is_taken_again_shorter_to_the_bit() {
+    // closing at 1 cm/s from 2 µm and pushed: left out by the gap test (5 µs at
+    // 3 cm/s closes 0.15 µm), it touches after ~4 µs at ~1 m/s, which the creep step
+    // cannot resolve
+    let pushed = || {
+        let mut g = pushed_pair();
+        (g.velocity[0], g.velocity[1]) = ([5e-3, 0.0, 0.0], [-5e-3, 0.0, 0.0]);
+        g
+    };
+    let law = ContactLaw { quiet_gap_test: true, ..law_125() };
+    let mut dem = Dem::new(law, pushed(), 1e-8, 0.17);
+    assert_eq!(dem.run_quiet(500).unwrap(), 400);
+    assert_eq!((dem.counters.long_step_retries, dem.counters.bonds_formed), (1, 1));
+    assert!(dem.last_retry.as_deref().unwrap().contains("collide at"), "{:?}", dem.last_retry);
+    assert!((dem.last_step_s / 1.25e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
+    // without the gap test the quiet step is taken at once: the same bits
+    let mut plain = Dem::new(ContactLaw { quiet_gap_test: false, ..law }, pushed(), 1e-8, 0.17);
+    assert_eq!(plain.run_quiet(500).unwrap(), 400);
+    assert_eq!(plain.counters.long_step_retries, 0);
+    assert_eq!(dem.grains.position, plain.grains.position);
+    assert_eq!(dem.grains.velocity, plain.grains.velocity);
+    assert_eq!(dem.grains.angular_velocity, plain.grains.angular_velocity);
 }

@@ -456,6 +456,19 @@ pub struct Dem {
     /// docs/benchmarks.md, "The creep step"). 1 (no creep step), or from
     /// `quiet_step_factor` to 16.
     pub creep_step_factor: f64,
+    /// Whether the test of `quiet_step_factor` and `creep_step_factor` leaves
+    /// out a pair apart that cannot close its gap within the transient step
+    /// even at three times its approach speed (gap > 3 v_n × the transient
+    /// step's flight time). Such a pair meets no impact within the step; one
+    /// that does after all is caught where it touches (fewer than 3.5 steps to
+    /// its deepest overlap) and the step is taken again shorter. Default true
+    /// (since 2026-12-25): the breaking aggregate then takes 61 % of its
+    /// transient steps at the creep step instead of 8 % and breaks −1.4 ± 2.4
+    /// bonds against the reference's 158.9 (+2.4 ± 1.4 without), and
+    /// draconid96 at 123 km 40 % instead of 20 % (docs/model.md, "The
+    /// gap-aware quiet test"; docs/validation.md); false counts every
+    /// approaching pair.
+    pub quiet_gap_test: bool,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -503,6 +516,7 @@ impl Default for Dem {
             damper_warm_start: true,
             quiet_step_factor: 2.5,
             creep_step_factor: 5.0,
+            quiet_gap_test: true,
         }
     }
 }

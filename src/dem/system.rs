@@ -466,6 +466,11 @@ pub const MIN_COLLISION_STEPS: f64 = 6.0;
 /// 1.5 % of its dt → 0 value down to ~3.3 steps (docs/validation.md).
 pub const MIN_COLLISION_STEPS_PATH: f64 = 3.5;
 
+/// The quiet and creep steps' test takes a pair's approach at this many times
+/// its speed now (a margin for its acceleration within the transient step), and
+/// with `dem.quiet_gap_test` its gap closed at that speed within the step.
+const QUIET_SPEED_MARGIN: f64 = 3.0;
+
 /// The fewest steps to the deepest overlap that `law` resolves.
 pub fn min_collision_steps(law: &ContactLaw) -> f64 {
     if law.path_dissipation() {
@@ -2344,10 +2349,11 @@ impl Dem {
         // (one pass over the pairs answers the test for every step; a failed
         // try leaves the state it was made on)
         let mut fastest = None;
+        let window = if self.law.quiet_gap_test { base * base_steps as f64 } else { f64::INFINITY };
         for factor in factors {
             let long_steps = (base_steps as f64 / factor).ceil() as u64;
             let t0 = std::time::Instant::now();
-            if long_steps >= base_steps || *fastest.get_or_insert_with(|| self.fastest_approach()) > self.quiet_limit(base * factor) {
+            if long_steps >= base_steps || *fastest.get_or_insert_with(|| self.fastest_approach(window)) > self.quiet_limit(base * factor) {
                 self.timers.long_step_s += t0.elapsed().as_secs_f64();
                 continue;
             }
@@ -2379,7 +2385,14 @@ impl Dem {
     /// Whether every pair of the neighbour lists that approaches, at three times
     /// its approach speed, would still meet [`min_collision_steps`] at step `dt`.
     pub fn quiet(&self, dt: f64) -> bool {
-        self.fastest_approach() <= self.quiet_limit(dt)
+        self.fastest_approach(f64::INFINITY) <= self.quiet_limit(dt)
+    }
+
+    /// [`Dem::quiet`] for a window of `window_s` of flight with the gap test
+    /// (`dem.quiet_gap_test`): a pair apart that cannot close its gap within
+    /// the window at three times its approach speed does not count.
+    pub fn quiet_within(&self, dt: f64, window_s: f64) -> bool {
+        self.fastest_approach(window_s) <= self.quiet_limit(dt)
     }
 
     /// What [`Dem::fastest_approach`] may be for the step `dt` to be quiet:
@@ -2392,8 +2405,10 @@ impl Dem {
     /// The largest 3 v_n (inv k_h)² over the pairs of the neighbour lists that
     /// approach (v_n > 0; inv the sum of their inverse masses, k_h their Hertz
     /// factor), 0 if none does, infinite for a pair at zero distance: one pass
-    /// answers [`Dem::quiet`] for every step.
-    fn fastest_approach(&self) -> f64 {
+    /// answers [`Dem::quiet`] for every step. A pair apart whose gap exceeds
+    /// 3 v_n `window_s` is left out (it cannot touch within the window at three
+    /// times its speed: `dem.quiet_gap_test`; infinite: every pair counts).
+    fn fastest_approach(&self, window_s: f64) -> f64 {
         let (g, law) = (&self.grains, &self.law);
         let approach = |k: usize| -> f64 {
             let p = &self.pairs[k];
@@ -2412,8 +2427,12 @@ impl Dem {
                 // parting, or at rest relative to each other
                 return 0.0;
             }
+            if d - p.r_sum > QUIET_SPEED_MARGIN * vn * window_s {
+                // apart, and not touching within the window
+                return 0.0;
+            }
             let k_h = self.consts[k].k_hertz(law);
-            3.0 * vn * (inv * k_h) * (inv * k_h)
+            QUIET_SPEED_MARGIN * vn * (inv * k_h) * (inv * k_h)
         };
         let n = self.pairs.len();
         if self.parallel {

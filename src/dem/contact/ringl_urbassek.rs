@@ -48,6 +48,9 @@ pub struct ContactLaw {
     /// The step while every pair creeps, as a multiple of the DEM's step
     /// (`dem.creep_step_factor`; `Dem::run_quiet`).
     pub creep_step_factor: f64,
+    /// The quiet and creep steps' test leaves out pairs that cannot close
+    /// their gap within the window (`dem.quiet_gap_test`; `Dem::run_quiet`).
+    pub quiet_gap_test: bool,
 }
 
 impl ContactLaw {
@@ -68,6 +71,7 @@ impl ContactLaw {
             damper_warm_start: cfg.dem.damper_warm_start,
             quiet_step_factor: cfg.dem.quiet_step_factor,
             creep_step_factor: cfg.dem.creep_step_factor,
+            quiet_gap_test: cfg.dem.quiet_gap_test,
         }
     }
 
