@@ -6,8 +6,11 @@ damping as printed, draconid96's reading), for --time-s of flight, with:
 - fixed:   every step dem.time_step_s = 1e-8 s (dem.quiet_step_factor = 1);
 - quiet:   the quiet step alone (dem.creep_step_factor = 1: the default before
            2026-12-22's fifteenth session);
-- creep:   the default (5e-8 s while every pair creeps);
+- creep:   5e-8 s while every pair creeps (dem.creep_step_factor = 5, the
+           default from 2026-12-22 to 2026-12-25's eighteenth session);
 - creep3:  dem.creep_step_factor = 3;
+- creep7, creep10, creep14: dem.creep_step_factor = 7, 10 (1e-7 s, the
+           default since 2026-12-25's eighteenth session), 14;
 - fine:    every step 5e-9 s (the fixed step's own error).
 For each it reports, against the fixed run: the largest porosity difference
 over the history, the end porosity, R_g, creep speed, bond counters, the rms
@@ -38,8 +41,11 @@ OUT = ROOT / "runs" / "creep_step_small"
 CASES = {
     "fixed": ["dem.quiet_step_factor=1"],
     "quiet": ["dem.creep_step_factor=1"],
-    "creep": [],
+    "creep": ["dem.creep_step_factor=5"],
     "creep3": ["dem.creep_step_factor=3"],
+    "creep7": ["dem.creep_step_factor=7"],
+    "creep10": ["dem.creep_step_factor=10"],
+    "creep14": ["dem.creep_step_factor=14"],
     "fine": ["dem.quiet_step_factor=1", "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
 }
 XYZ = ["x_m", "y_m", "z_m"]

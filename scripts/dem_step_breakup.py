@@ -90,6 +90,11 @@ SCHEMES = {
     # issue 16, 2026-12-25 (seventeenth session): the quiet and creep steps' test leaves out pairs apart that cannot touch within the transient step
     "gap (implicit, path, warm-started sweep, gap-aware quiet test)": ['coupling.mechanics="dem"', "dem.quiet_gap_test=true"],
     "nogap (implicit, path, warm-started sweep, every approaching pair in the quiet test)": ['coupling.mechanics="dem"', "dem.quiet_gap_test=false"],
+    # issue 16, 2026-12-25 (eighteenth session): the creep step longer with the warm-started sweep
+    "creep7 (implicit, path, warm-started sweep, creep step 7e-8 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=7"],
+    "creep10 (implicit, path, warm-started sweep, creep step 1e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=10"],
+    "creep14 (implicit, path, warm-started sweep, creep step 1.4e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=14"],
+    "creep5 (implicit, path, warm-started sweep, creep step 5e-8 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=5"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters

@@ -45,12 +45,13 @@ fn cold() -> ContactLaw {
 }
 
 /// The quiet step 1.25e-8 s (the default before 2026-12-25, with the cold
-/// sweep) and the quiet test of every approaching pair (`dem.quiet_gap_test`
+/// sweep), the creep step 5e-8 s (the default before 2026-12-25's eighteenth
+/// session) and the quiet test of every approaching pair (`dem.quiet_gap_test`
 /// off, the default before 2026-12-25's seventeenth session), at which the
 /// tests of the quiet and creep steps' choices state their speeds and step
 /// counts.
 fn law_125() -> ContactLaw {
-    ContactLaw { quiet_step_factor: 1.25, quiet_gap_test: false, ..law() }
+    ContactLaw { quiet_step_factor: 1.25, creep_step_factor: 5.0, quiet_gap_test: false, ..law() }
 }
 
 #[test]
@@ -767,7 +768,6 @@ fn the_speed_the_quiet_step_allows_is_a_third_of_what_it_resolves() {
 #[test]
 fn the_creep_step_is_taken_while_every_pair_creeps() {
     let law = law_125();
-    assert_eq!(law.creep_step_factor, 5.0, "the default of dem.creep_step_factor");
     // 5e-8 s resolves a head-on impact of two 25 µm grains up to ~5-7 mm/s in 3.5 steps:
     // creeping below a third of that, not above
     let quiet = |speed: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(5e-8);
@@ -781,8 +781,9 @@ fn the_creep_step_is_taken_while_every_pair_creeps() {
         assert!((dem.time_s / 5e-6 - 1.0).abs() < 1e-12, "the flight covered: {} s", dem.time_s);
         assert_eq!((dem.time_step_s, dem.counters.long_step_retries), (1e-8, 0), "the step is left as it was");
     }
-    // faster: the quiet step (3 mm/s, 0.3 m/s) or the base step (10 m/s)
-    for (speed, steps, dt) in [(3e-3, 400, 1.25e-8), (0.3, 400, 1.25e-8), (10.0, 500, 1e-8)] {
+    // faster: the creep step's halving 2.5e-8 s (3 mm/s; since the eighteenth
+    // session, the quiet step before), the quiet step (0.3 m/s) or the base step (10 m/s)
+    for (speed, steps, dt) in [(3e-3, 200, 2.5e-8), (0.3, 400, 1.25e-8), (10.0, 500, 1e-8)] {
         let mut dem = Dem::new(law, closing_pair(speed), 1e-8, 0.17);
         assert_eq!(dem.run_quiet(500).unwrap(), steps, "closing at {speed} m/s");
         assert!((dem.last_step_s / dt - 1.0).abs() < 1e-12, "closing at {speed} m/s: {}", dem.last_step_s);
@@ -793,6 +794,43 @@ fn the_creep_step_is_taken_while_every_pair_creeps() {
         let steps = Dem::new(off, closing_pair(0.0), 1e-8, 0.17).run_quiet(500).unwrap();
         assert_eq!(steps, if off.quiet_step_factor == 1.0 { 500 } else { 400 });
     }
+}
+
+#[test]
+fn the_default_creep_step_falls_back_by_halvings_before_the_quiet_step() {
+    let defaults = law();
+    assert_eq!(defaults.creep_step_factor, 10.0, "the default of dem.creep_step_factor");
+    // (every approaching pair counted: the pair below is 2 µm apart)
+    let law = ContactLaw { quiet_gap_test: false, ..defaults };
+    // 1e-7 s allows a 32nd of the approach speed 5e-8 s allows (the fifth power):
+    // 10 µm/s creeps at 1e-7 s, 1 mm/s only at 5e-8 s, 3 mm/s only at the quiet step
+    let quiet = |speed: f64, dt: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(dt);
+    assert!(quiet(1e-5, 1e-7) && !quiet(1e-3, 1e-7) && quiet(1e-3, 5e-8) && !quiet(3e-3, 5e-8) && quiet(3e-3, 2.5e-8));
+    for (speed, steps, dt) in [(0.0, 50, 1e-7), (1e-5, 50, 1e-7), (1e-3, 100, 5e-8), (3e-3, 200, 2.5e-8), (10.0, 500, 1e-8)] {
+        let mut dem = Dem::new(law, closing_pair(speed), 1e-8, 0.17);
+        assert_eq!(dem.run_quiet(500).unwrap(), steps, "closing at {speed} m/s");
+        assert!((dem.last_step_s / dt - 1.0).abs() < 1e-12, "closing at {speed} m/s: {}", dem.last_step_s);
+        assert!((dem.time_s / 5e-6 - 1.0).abs() < 1e-12, "the flight covered: {} s", dem.time_s);
+        assert_eq!((dem.time_step_s, dem.counters.long_step_retries), (1e-8, 0));
+    }
+    // the halving stops above the quiet step: 14 tries 1.4e-7, 7e-8, 3.5e-8, then 2.5e-8 s
+    let l14 = ContactLaw { creep_step_factor: 14.0, ..law };
+    let mut dem = Dem::new(l14, closing_pair(1e-4), 1e-8, 0.17);
+    assert_eq!(dem.run_quiet(700).unwrap(), 100, "0.1 mm/s at 7e-8 s");
+    let mut dem = Dem::new(l14, closing_pair(1e-3), 1e-8, 0.17);
+    assert_eq!(dem.run_quiet(700).unwrap(), 200, "1 mm/s at 3.5e-8 s");
+    // a creep step that meets an impact is taken again down the ladder (1e-7,
+    // 5e-8 and 2.5e-8 s cannot resolve a 1 m/s impact) and ends with the bits of
+    // the step that resolves it
+    let mut dem = Dem::new(law, pushed_pair(), 1e-8, 0.17);
+    assert_eq!(dem.run_quiet(500).unwrap(), 500);
+    assert_eq!((dem.counters.long_step_retries, dem.counters.bonds_formed), (3, 1));
+    assert_eq!(dem.last_step_s, 1e-8);
+    let mut base = Dem::new(ContactLaw { quiet_step_factor: 1.0, ..law }, pushed_pair(), 1e-8, 0.17);
+    assert_eq!(base.run_quiet(500).unwrap(), 500);
+    assert_eq!((dem.grains.position, dem.grains.velocity), (base.grains.position, base.grains.velocity));
+    let counters = dustball::dem::system::Counters { long_step_retries: 0, ..dem.counters };
+    assert_eq!((counters, dem.time_s, dem.external_work_J), (base.counters, base.time_s, base.external_work_J));
 }
 
 /// Two grains at rest 2 µm apart, the first pushed towards the second: it
@@ -812,10 +850,11 @@ fn a_creep_step_that_meets_an_impact_is_taken_again_at_the_quiet_step_to_the_bit
     assert!(creep_only.quiet(5e-8));
     let e = creep_only.run(100).unwrap_err().to_string();
     assert!(e.contains("collide at"), "{e}");
-    // run_quiet takes the transient step again at 1.25e-8 s, which resolves it
+    // run_quiet takes the transient step again at 2.5e-8 s (the creep step's
+    // halving), which does not resolve it either, then at 1.25e-8 s, which does
     let mut dem = Dem::new(law, pushed_pair(), 1e-8, 0.17);
     assert_eq!(dem.run_quiet(500).unwrap(), 400);
-    assert_eq!(dem.counters.long_step_retries, 1);
+    assert_eq!(dem.counters.long_step_retries, 2);
     assert!(dem.last_retry.as_deref().unwrap().contains("collide at"), "{:?}", dem.last_retry);
     assert!((dem.last_step_s / 1.25e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
     assert_eq!(dem.counters.bonds_formed, 1);
@@ -840,10 +879,18 @@ fn an_aggregate_compressed_at_the_creep_step_has_the_first_order_error_of_its_st
     // Warm-started (the default since 2026-12-25), against its own 5e-9 s: 3.4e-5
     // and 3.7e-4, so most of the cold figures was the one sweep's bias; the creep
     // step's error is still the larger, ten times the base step's
+    // At the default 1e-7 s (since 2026-12-25's eighteenth session), warm-started:
+    // 9.8e-4 (BOUND_1E7)
     for l in [cold(), warm()] {
-        compressed_at_the_creep_step_with(l);
+        compressed_at_the_creep_step_with(ContactLaw { creep_step_factor: 5.0, ..l });
     }
+    compressed_at_the_creep_step_with(warm());
 }
+
+/// The warm-started creep step of 1e-7 s against 5e-9 s on the compression
+/// below: at most this fraction of the deformation (measured 9.8e-4, against
+/// 3.7e-4 at 5e-8 s: first order in the step, and a little more).
+const BOUND_1E7: f64 = 2e-3;
 
 fn compressed_at_the_creep_step_with(law_: ContactLaw) {
     let law = || ContactLaw { quiet_step_factor: 1.25, ..law_ };
@@ -864,7 +911,8 @@ fn compressed_at_the_creep_step_with(law_: ContactLaw) {
     let (fine, _) = run(fixed, 5e-9, 1000);
     let (base, _) = run(fixed, 1e-8, 500);
     let (creep, creep_steps) = run(law(), 1e-8, 500);
-    assert_eq!(creep_steps, 4_000, "every transient step at the creep step");
+    let per_transient = (500.0 / law_.creep_step_factor).ceil() as u64;
+    assert_eq!(creep_steps, 40 * per_transient, "every transient step at the creep step");
     let rms = |a: &[[f64; 3]], b: &[[f64; 3]]| {
         (a.iter().zip(b).map(|(p, q)| (0..3).map(|d| (p[d] - q[d]).powi(2)).sum::<f64>()).sum::<f64>() / n as f64).sqrt()
     };
@@ -872,8 +920,16 @@ fn compressed_at_the_creep_step_with(law_: ContactLaw) {
     let (e_base, e_creep) =
         (rms(&base.grains.position, &fine.grains.position) / moved, rms(&creep.grains.position, &fine.grains.position) / moved);
     assert!(moved > 5e-8, "the aggregate deforms: {moved:e} m");
-    println!("warm {}: the base step {e_base:.3e}, the creep step {e_creep:.3e} of the deformation", law_.damper_warm_start);
-    if law_.damper_warm_start {
+    println!(
+        "warm {}, creep factor {}: the base step {e_base:.3e}, the creep step {e_creep:.3e} of the deformation",
+        law_.damper_warm_start, law_.creep_step_factor
+    );
+    if law_.damper_warm_start && law_.creep_step_factor == 10.0 {
+        assert!(
+            e_base < 2e-4 && e_creep > e_base && e_creep < BOUND_1E7,
+            "warm, 1e-7 s: the creep step {e_creep:.3e} against {e_base:.3e}"
+        );
+    } else if law_.damper_warm_start {
         assert!(e_base < 2e-4 && e_creep > e_base && e_creep < 2e-3, "warm: the creep step {e_creep:.3e} against {e_base:.3e}");
     } else {
         assert!(e_base < 0.03, "the base step: {e_base:.3e} of the deformation");
@@ -892,11 +948,12 @@ fn the_gap_test_leaves_out_a_pair_that_cannot_touch_within_the_transient_step() 
     assert!(dem.quiet_within(5e-8, 5e-6));
     // a window in which three times its speed closes the gap (2e-6 / 3e-2 = 6.7e-5 s) counts it
     assert!(dem.quiet_within(5e-8, 6e-5) && !dem.quiet_within(5e-8, 7e-5));
-    // run_quiet: the creep step with the gap test, the quiet step without it
+    // run_quiet: the creep step with the gap test, its halving 2.5e-8 s without it
+    // (which allows a few cm/s)
     let mut with = Dem::new(law, closing_pair(1e-2), 1e-8, 0.17);
     assert_eq!(with.run_quiet(500).unwrap(), 100);
     let mut without = Dem::new(ContactLaw { quiet_gap_test: false, ..law }, closing_pair(1e-2), 1e-8, 0.17);
-    assert_eq!(without.run_quiet(500).unwrap(), 400);
+    assert_eq!(without.run_quiet(500).unwrap(), 200);
     // (free flight either way: the same path to rounding)
     for (a, b) in with.grains.position.iter().zip(&without.grains.position) {
         assert!((0..3).all(|c| (a[c] - b[c]).abs() < 1e-18), "{a:?} {b:?}");
@@ -913,8 +970,8 @@ fn the_gap_test_leaves_out_a_pair_that_cannot_touch_within_the_transient_step() 
 #[test]
 fn a_pair_the_gap_test_left_out_that_touches_after_all_is_taken_again_shorter_to_the_bit() {
     // closing at 1 cm/s from 2 µm and pushed: left out by the gap test (5 µs at
-    // 3 cm/s closes 0.15 µm), it touches after ~4 µs at ~1 m/s, which the creep step
-    // cannot resolve
+    // 3 cm/s closes 0.15 µm), it touches after ~4 µs at ~1 m/s, which neither the
+    // creep step nor its halving 2.5e-8 s can resolve
     let pushed = || {
         let mut g = pushed_pair();
         (g.velocity[0], g.velocity[1]) = ([5e-3, 0.0, 0.0], [-5e-3, 0.0, 0.0]);
@@ -923,13 +980,14 @@ fn a_pair_the_gap_test_left_out_that_touches_after_all_is_taken_again_shorter_to
     let law = ContactLaw { quiet_gap_test: true, ..law_125() };
     let mut dem = Dem::new(law, pushed(), 1e-8, 0.17);
     assert_eq!(dem.run_quiet(500).unwrap(), 400);
-    assert_eq!((dem.counters.long_step_retries, dem.counters.bonds_formed), (1, 1));
+    assert_eq!((dem.counters.long_step_retries, dem.counters.bonds_formed), (2, 1));
     assert!(dem.last_retry.as_deref().unwrap().contains("collide at"), "{:?}", dem.last_retry);
     assert!((dem.last_step_s / 1.25e-8 - 1.0).abs() < 1e-12, "{}", dem.last_step_s);
-    // without the gap test the quiet step is taken at once: the same bits
+    // without the gap test the creep step is not tried (its halving is, and fails):
+    // the same bits
     let mut plain = Dem::new(ContactLaw { quiet_gap_test: false, ..law }, pushed(), 1e-8, 0.17);
     assert_eq!(plain.run_quiet(500).unwrap(), 400);
-    assert_eq!(plain.counters.long_step_retries, 0);
+    assert_eq!(plain.counters.long_step_retries, 1);
     assert_eq!(dem.grains.position, plain.grains.position);
     assert_eq!(dem.grains.velocity, plain.grains.velocity);
     assert_eq!(dem.grains.angular_velocity, plain.grains.angular_velocity);

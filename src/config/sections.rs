@@ -447,14 +447,20 @@ pub struct Dem {
     /// such a step resolves. A loaded aggregate's pairs creep at µm/s to mm/s
     /// (the compression at 200 km), which a step of 5e-8 s resolves. A
     /// transient step at this step that meets an impact it cannot resolve, or
-    /// any other instability, is taken again from its start at the quiet or
-    /// the base step. Default 5: the compression of the `small` aggregate at
-    /// 200 km moves its grains within 8.4e-4 of its deformation from the
-    /// 1e-8 s run over 20 ms, 2.5 times faster than the quiet step alone, and
-    /// draconid96's DEM runs 3.3-3.9 times faster while it creeps (its first
-    /// 10 ms at 200 km; not its break-up; docs/validation.md and
-    /// docs/benchmarks.md, "The creep step"). 1 (no creep step), or from
-    /// `quiet_step_factor` to 16.
+    /// any other instability, is taken again from its start at the next
+    /// shorter step. Where this step fails the test, its halvings longer than
+    /// the quiet step are tried before the quiet step (10: 1e-7 s, then 5e-8
+    /// s, then 2.5e-8 s). Default 10 (since 2026-12-25's eighteenth session;
+    /// 5 before): with the warm-started damper sweep the compression of the
+    /// `small` aggregate at 200 km moves its grains within 5.0e-5 of its
+    /// deformation from the 1e-8 s run over 20 ms (5: 2.2e-5), draconid96's
+    /// DEM at 200 km runs 1.35 times faster than at 5 over its first 10 ms
+    /// (1.9 times over the first 2 ms; 1.4e-5 of the deformation apart), and
+    /// the breaking aggregate breaks +2.75 ± 1.9 bonds against the
+    /// reference's 158.9 ± 8.3 (5: −1.4 ± 2.4); the bonded contact's
+    /// period (~1.1 µs) takes 11 such steps (docs/validation.md and
+    /// docs/benchmarks.md, "The creep step at 1e-7 s"). 1 (no creep step), or
+    /// from `quiet_step_factor` to 16.
     pub creep_step_factor: f64,
     /// Whether the test of `quiet_step_factor` and `creep_step_factor` leaves
     /// out a pair apart that cannot close its gap within the transient step
@@ -515,7 +521,7 @@ impl Default for Dem {
             damper_sweeps: 1,
             damper_warm_start: true,
             quiet_step_factor: 2.5,
-            creep_step_factor: 5.0,
+            creep_step_factor: 10.0,
             quiet_gap_test: true,
         }
     }

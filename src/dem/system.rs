@@ -2325,7 +2325,8 @@ impl Dem {
     }
 
     /// `base_steps` steps' worth of flight (`base_steps × time_step_s`), in
-    /// the longest step of `creep_step_factor × time_step_s` and
+    /// the longest step of `creep_step_factor × time_step_s`, its halvings
+    /// while they are longer than the quiet step, and
     /// `quiet_step_factor × time_step_s` at which nothing is fast (implicit
     /// friction; docs/model.md, "The quiet step" and "The creep step"): no pair
     /// of the neighbour lists approaches at a third of the speed that the longer
@@ -2339,10 +2340,13 @@ impl Dem {
     pub fn run_quiet(&mut self, base_steps: u64) -> Result<u64> {
         let base = self.time_step_s;
         let (quiet, creep) = (self.law.quiet_step_factor, self.law.creep_step_factor);
-        let mut factors = Vec::with_capacity(2);
+        // the creep step, its halvings while longer than the quiet step, the quiet step
+        let mut factors = Vec::with_capacity(4);
         if self.law.implicit_friction() && quiet > 1.0 {
-            if creep > quiet {
-                factors.push(creep);
+            let mut f = creep;
+            while f > quiet {
+                factors.push(f);
+                f *= 0.5;
             }
             factors.push(quiet);
         }

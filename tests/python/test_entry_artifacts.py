@@ -48,9 +48,10 @@ def test_history_loads_and_is_physical(small_run):
     assert (dem.dem_grains + dem.ballistic_grains <= dem.grains_in_domain).all()
     assert ((dem.rigid_clusters > 0) | (dem.dem_grains + dem.ballistic_grains == dem.grains_in_domain)).all()
     # the DEM's step: 0 in the rigid phase; in the DEM phase dem.time_step_s times 1, the quiet
-    # or the creep step factor (1e-8, 1.25e-8, 5e-8 s by default); the retries only grow
+    # or the creep step factor and its halvings (1e-8, 2.5e-8, 5e-8, 1e-7 s by default; 1.25e-8 s
+    # the quiet step before 2026-12-25); the retries only grow
     assert (rigid.dem_step_s == 0).all()
-    stepped = dem.dem_step_s.map(lambda s: any(abs(s / f - 1) < 1e-9 for f in (1e-8, 1.25e-8, 5e-8)))
+    stepped = dem.dem_step_s.map(lambda s: any(abs(s / f - 1) < 1e-9 for f in (1e-8, 1.25e-8, 2.5e-8, 5e-8, 1e-7)))
     assert (stepped | ((dem.dem_step_s == 0) & (dem.dem_grains == 0))).all()
     assert (np.diff(df["dem_step_retries"].astype(int)) >= 0).all()
     # the wall times are cumulative
