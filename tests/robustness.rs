@@ -402,10 +402,12 @@ fn a_fresh_run_clears_the_outputs_of_an_earlier_one() {
 fn ctrl_c_checkpoints_and_resume_checks_every_input_and_names_a_changed_key() {
     let d = tmp("resume");
     ok(&run("dustball-aggregate", &d, &[]), "aggregate");
-    let slow = ["entry.max_dem_time_s=3e-3", "entry.snapshot_interval_s=1"];
+    // (a DEM phase long enough to be still running when the Ctrl-C comes: 3e-3 s
+    // of flight took ~20 s at first, under 1 s since the creep step of 1e-7 s)
+    let slow = ["entry.max_dem_time_s=2e-2", "entry.snapshot_interval_s=1"];
     let child =
         stage("dustball-entry", &d, &slow).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
-    // Ctrl-C once the stage runs (its DEM phase takes ~20 s); the handler is in place within ms
+    // Ctrl-C once the stage runs; the handler is in place within ms
     std::thread::sleep(std::time::Duration::from_millis(1500));
     let pid = child.id().to_string();
     assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
