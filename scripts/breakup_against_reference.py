@@ -16,21 +16,19 @@ import numpy as np
 ref = {}
 for f in ["docs/data/dem_step_breakup_path_1e8.json", "docs/data/dem_step_breakup_path_1e8_seeds6to9.json"]:
     ref.update({c["seed"]: c for c in json.load(open(f))["cases"] if c["scheme"].startswith("reference")})
-if len(ref) < 8:
-    for f in ["docs/data/dem_step_breakup_quiet_gap_8seeds_20261225.json","docs/data/dem_step_breakup_creep_8seeds.json","docs/data/dem_step_breakup.json","docs/data/dem_step_breakup_morton_8seeds.json"]:
-        r = {c["seed"]: c for c in json.load(open(f))["cases"] if c["scheme"].startswith("reference")}
-        if len(r) >= 8: ref = r; print("ref from", f); break
+assert sorted(ref) == list(range(2, 10)), f"the reference's seeds: {sorted(ref)}"
 cases = json.load(open(sys.argv[1]))["cases"]
 schemes = list(dict.fromkeys(c["scheme"] for c in cases))
 base = {c["seed"]: c for c in cases if c["scheme"] == schemes[0]}
-cols = ["bonds_broken","bonds_formed","fragments","largest_fragment_grains","porosity"]
+cols = ["bonds_broken", "bonds_formed", "fragments", "largest_fragment_grains", "porosity"]
 print("| scheme | " + " | ".join(f"{c} (− ref)" for c in cols) + " | bonds broken − first scheme | share of transient steps at 5e-8 s or longer (at the longest) | wall per case (s) |")
-print("|---|" + "---|"*(len(cols)+3))
+print("|---|" + "---|" * (len(cols) + 3))
 for s in schemes:
     rs = [c for c in cases if c["scheme"] == s]
     cells = []
     for col in cols:
-        v = np.array([r[col] for r in rs]); d = np.array([r[col] - ref[r["seed"]][col] for r in rs])
+        v = np.array([r[col] for r in rs])
+        d = np.array([r[col] - ref[r["seed"]][col] for r in rs])
         f = "{:.4f}" if col == "porosity" else "{:.1f}"
         cells.append(f"{f.format(v.mean())} ± {f.format(v.std(ddof=1))} ({d.mean():+.3g} ± {d.std(ddof=1)/np.sqrt(len(d)):.2g})")
     db = np.array([r["bonds_broken"] - base[r["seed"]]["bonds_broken"] for r in rs])
