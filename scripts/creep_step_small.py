@@ -11,7 +11,9 @@ damping as printed, draconid96's reading), for --time-s of flight, with:
 - creep3:  dem.creep_step_factor = 3;
 - creep7, creep10, creep14: dem.creep_step_factor = 7, 10 (1e-7 s, the
            default since 2026-12-25's eighteenth session), 14;
-- fine:    every step 5e-9 s (the fixed step's own error).
+- fine:    every step 5e-9 s (the fixed step's own error);
+- win1, win05, win025: the default with the step chosen again every 1, 0.5
+           and 0.25 µs (dem.step_choice_window_s).
 For each it reports, against the fixed run: the largest porosity difference
 over the history, the end porosity, R_g, creep speed, bond counters, the rms
 non-rigid displacement between the two runs' separated grains (after the best
@@ -47,6 +49,10 @@ CASES = {
     "creep10": ["dem.creep_step_factor=10"],
     "creep14": ["dem.creep_step_factor=14"],
     "fine": ["dem.quiet_step_factor=1", "dem.time_step_s=5e-9", "coupling.dem_steps_per_transient_step=1000"],
+    # the step chosen again in windows of the transient step (dem.step_choice_window_s, nineteenth session)
+    "win1": ["dem.step_choice_window_s=1e-6"],
+    "win05": ["dem.step_choice_window_s=5e-7"],
+    "win025": ["dem.step_choice_window_s=2.5e-7"],
 }
 XYZ = ["x_m", "y_m", "z_m"]
 
@@ -89,7 +95,7 @@ def main():
     lines = [f"{a.time_s} s of flight at 200 km; the fixed run's rms non-rigid displacement {own:.3e} m, porosity "
              f"{hr.porosity.iloc[0]:.5f} -> {hr.porosity.iloc[-1]:.5f}", "",
              "| case | max porosity difference | porosity at end | R_g change | creep at end (m/s) | bonds formed / broken | yielding at end "
-             "| non-rigid displacement from fixed (of its own) | transient steps at each DEM step | DEM wall (s) | run wall (s) |",
+             "| non-rigid displacement from fixed (of its own) | transient steps at each (shortest) DEM step; the mean step | DEM wall (s) | run wall (s) |",
              "|" + "---|" * 11]
     for n in names:
         h, x = load(n)
@@ -97,6 +103,8 @@ def main():
         dp = np.abs(h.porosity.to_numpy()[:k] - hr.porosity.to_numpy()[:k]).max()
         dd = non_rigid_rms(xr, x, m) / own
         share = ", ".join(f"{s:.3g} s: {100 * v:.0f} %" for s, v in h["dem_step_s"].value_counts(normalize=True).sort_index().items())
+        if "dem_steps" in h and h["dem_steps"].iloc[-1] > 0:
+            share += f"; mean {h.time_s.iloc[-1] / h.dem_steps.iloc[-1]:.3g} s"
         lines.append(f"| {n} | {dp:.2e} | {h.porosity.iloc[-1]:.5f} | {100 * (h.radius_of_gyration_m.iloc[-1] / h.radius_of_gyration_m.iloc[0] - 1):+.4f} % "
                      f"| {h.creep_speed_m_s.iloc[-1]:.3e} | {h.bonds_formed.iloc[-1]} / {h.bonds_broken.iloc[-1]} | {h.yielding_contacts.iloc[-1]} "
                      f"| {dd:.2e} | {share} | {h.wall_dem_s.iloc[-1]:.1f} | {wall[n]:.1f} |")

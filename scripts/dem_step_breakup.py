@@ -95,6 +95,11 @@ SCHEMES = {
     "creep10 (implicit, path, warm-started sweep, creep step 1e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=10"],
     "creep14 (implicit, path, warm-started sweep, creep step 1.4e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=14"],
     "creep5 (implicit, path, warm-started sweep, creep step 5e-8 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=5"],
+    # issue 16, 2026-12-25 (nineteenth session): the step chosen again in windows of the transient step
+    "win0 (implicit, path, warm-started sweep, one choice of step per transient step)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=0"],
+    "win1 (implicit, path, warm-started sweep, the step chosen per 1 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=1e-6"],
+    "win05 (implicit, path, warm-started sweep, the step chosen per 0.5 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=5e-7"],
+    "win025 (implicit, path, warm-started sweep, the step chosen per 0.25 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=2.5e-7"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters
@@ -132,6 +137,11 @@ def run_case(scheme, seed, a):
         dem = h[~h["rigid"]]
         r["dem_step_share"] = {f"{k:.3g}": float(v) for k, v in dem["dem_step_s"].value_counts(normalize=True).items()}
     # the share of grain-steps the DEM integrated (1 without partial-rigid)
+    # the DEM's mean step over the DEM phase (dem_steps, since the nineteenth session)
+    if "dem_steps" in h and int(last["dem_steps"]) > 0:
+        r["dem_steps"] = int(last["dem_steps"])
+        flight = np.diff(np.r_[0.0, h["time_s"].to_numpy()])[~h["rigid"].to_numpy()].sum()
+        r["mean_step_s"] = float(flight / r["dem_steps"])
     r["dem_grain_fraction"] = float(h["dem_grains"].sum() / h["grains_in_domain"].sum()) if "dem_grains" in h else 1.0
     r["radius_of_gyration_change"] = float(last["radius_of_gyration_m"] / h["radius_of_gyration_m"].iloc[0] - 1)
     return r

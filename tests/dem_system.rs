@@ -833,6 +833,86 @@ fn the_default_creep_step_falls_back_by_halvings_before_the_quiet_step() {
     assert_eq!((counters, dem.time_s, dem.external_work_J), (base.counters, base.time_s, base.external_work_J));
 }
 
+#[test]
+fn a_transient_step_cut_into_windows_chooses_the_step_in_each() {
+    let law = law();
+    assert_eq!(law.step_choice_window_s, 0.0, "the default: one choice per call");
+    let windowed = ContactLaw { step_choice_window_s: 1e-6, ..law };
+    // every window of a creeping pair takes what the whole call takes (1e-7 s),
+    // to the bit: the same steps, run in five calls of ten
+    let mut whole = Dem::new(law, closing_pair(1e-5), 1e-8, 0.17);
+    let mut cut = Dem::new(windowed, closing_pair(1e-5), 1e-8, 0.17);
+    assert_eq!((whole.run_quiet(500).unwrap(), cut.run_quiet(500).unwrap()), (50, 50));
+    assert_eq!((&whole.grains.position, &whole.grains.velocity), (&cut.grains.position, &cut.grains.velocity));
+    assert_eq!((whole.counters, cut.last_step_s), (cut.counters, 1e-7));
+    assert!((whole.time_s / cut.time_s - 1.0).abs() < 1e-14, "the clock: {} against {} s", whole.time_s, cut.time_s);
+    // a window as long as the call, or longer, is the whole call
+    let mut long = Dem::new(ContactLaw { step_choice_window_s: 1e-3, ..law }, closing_pair(1e-5), 1e-8, 0.17);
+    long.run_quiet(500).unwrap();
+    assert_eq!(long.grains.position, whole.grains.position);
+    // an impact at 3 m/s after 0.67 µs: the whole call takes 1e-8 s throughout,
+    // the windows only until the grains have bounced apart, then 1e-7 s
+    let (mut whole, mut cut) = (Dem::new(law, closing_pair(3.0), 1e-8, 0.17), Dem::new(windowed, closing_pair(3.0), 1e-8, 0.17));
+    let (n_whole, n_cut) = (whole.run_quiet(1000).unwrap(), cut.run_quiet(1000).unwrap());
+    println!("an impact at 3 m/s over 10 µs: {n_whole} steps in one choice, {n_cut} in windows of 1 µs");
+    assert_eq!(n_whole, 1000);
+    assert!(n_cut < 300, "the windows after the bounce should take the creep step: {n_cut} steps");
+    assert_eq!((whole.last_step_s, cut.last_step_s), (1e-8, 1e-8), "the shortest step is reported");
+    assert!((cut.time_s / 1e-5 - 1.0).abs() < 1e-12, "the flight covered: {} s", cut.time_s);
+    let parting = whole.grains.velocity[1][0] - whole.grains.velocity[0][0];
+    assert!(parting > 0.05, "the grains bounce apart: {parting} m/s");
+    // the bounce is the fixed step's; the free flight after it differs by rounding
+    for i in 0..2 {
+        for c in 0..3 {
+            let (a, b) = (whole.grains.velocity[i][c], cut.grains.velocity[i][c]);
+            assert!((a - b).abs() <= 1e-12 * parting, "grain {i}: velocity {a} against {b}");
+            let (a, b) = (whole.grains.position[i][c], cut.grains.position[i][c]);
+            assert!((a - b).abs() <= 1e-15, "grain {i}: position {a} against {b}");
+        }
+    }
+    let counters = dustball::dem::system::Counters { steps: 0, neighbour_rebuilds: 0, ..whole.counters };
+    assert_eq!(counters, dustball::dem::system::Counters { steps: 0, neighbour_rebuilds: 0, ..cut.counters });
+}
+
+/// Two grains `gap` apart closing at `speed` (m/s).
+fn far_pair(gap: f64, speed: f64) -> Grains {
+    let r = 25e-6;
+    let mut g = Grains::new(vec![[0.0; 3], [2.0 * r + gap, 0.0, 0.0]], vec![r, r], 3000.0);
+    g.velocity[0] = [0.5 * speed, 0.0, 0.0];
+    g.velocity[1] = [-0.5 * speed, 0.0, 0.0];
+    g
+}
+
+#[test]
+fn a_window_whose_long_step_meets_an_impact_is_taken_again_from_the_one_copy() {
+    // two grains 8.8 µm apart closing at 3 m/s, beyond the neighbour lists' reach
+    // (2.5 µm of gap): in windows of 1 µs the first windows take the creep step
+    // (no pair in the lists); the grains enter the lists within the window
+    // where they touch, whose long step fails there. The copy taken before the
+    // first window is restored, the windows before replayed to the bit, and
+    // that window goes down the ladder to 1e-8 s
+    let law = law();
+    let windowed = ContactLaw { step_choice_window_s: 1e-6, ..law };
+    let mut cut = Dem::new(windowed, far_pair(8.8e-6, 3.0), 1e-8, 0.17);
+    let steps = cut.run_quiet(1000).unwrap();
+    let mut fixed = Dem::new(ContactLaw { quiet_step_factor: 1.0, ..law }, far_pair(8.8e-6, 3.0), 1e-8, 0.17);
+    fixed.run_quiet(1000).unwrap();
+    println!("8.8 µm apart at 3 m/s over 10 µs: {steps} steps in windows, {} retries", cut.counters.long_step_retries);
+    assert!(cut.counters.long_step_retries >= 1, "the impact should be met by a long step");
+    assert!(cut.last_retry.as_deref().unwrap().contains("collide at"), "{:?}", cut.last_retry);
+    assert_eq!(cut.last_step_s, 1e-8);
+    assert!(steps < 500, "{steps} steps");
+    assert!((cut.time_s / 1e-5 - 1.0).abs() < 1e-12, "the flight covered: {} s", cut.time_s);
+    // the impact taken at the fixed step: the same bounce, the free flight differing by rounding
+    let c = |d: &Dem| (d.counters.bonds_formed, d.counters.subcritical_collisions, d.counters.supercritical_collisions);
+    assert_eq!(c(&cut), c(&fixed));
+    for i in 0..2 {
+        let (a, b) = (cut.grains.velocity[i][0], fixed.grains.velocity[i][0]);
+        println!("grain {i}: {a} against {b} m/s");
+        assert!((a - b).abs() < 1e-9, "grain {i}: {a} against {b} m/s");
+    }
+}
+
 /// Two grains at rest 2 µm apart, the first pushed towards the second: it
 /// touches after 4 µs at 1 m/s.
 fn pushed_pair() -> Grains {

@@ -475,6 +475,15 @@ pub struct Dem {
     /// gap-aware quiet test"; docs/validation.md); false counts every
     /// approaching pair.
     pub quiet_gap_test: bool,
+    /// The flight time over which one choice of the DEM's step holds (s):
+    /// each transient step is cut into windows of this length (the last one
+    /// shorter where it does not divide), and each window takes the longest
+    /// step of the creep step's ladder that its own test allows (with the gap
+    /// test over the window). One fast pair then holds the short step only in
+    /// the windows where it is fast, not for the whole transient step. 0: one
+    /// choice per transient step (the behaviour before 2026-12-25's nineteenth
+    /// session).
+    pub step_choice_window_s: f64,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -523,6 +532,7 @@ impl Default for Dem {
             quiet_step_factor: 2.5,
             creep_step_factor: 10.0,
             quiet_gap_test: true,
+            step_choice_window_s: 0.0,
         }
     }
 }

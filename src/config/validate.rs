@@ -239,6 +239,7 @@ impl Config {
                 &format!("must be 1 (no creep step) or a number from dem.quiet_step_factor ({}) to 16", d.quiet_step_factor),
             ));
         }
+        non_negative("dem.step_choice_window_s", d.step_choice_window_s)?;
 
         if let Some(t0) = self.thermal.initial_temperature_K {
             positive("thermal.initial_temperature_K", t0)?;

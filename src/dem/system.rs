@@ -2337,6 +2337,15 @@ impl Dem {
     /// taken again from a snapshot at the next shorter step, down to
     /// `time_step_s`, whose failure is the error; the wall time of the failed
     /// try stays in the timers. Returns the steps taken.
+    ///
+    /// With `dem.step_choice_window_s` > 0 the flight is cut into windows of
+    /// that many base steps (rounded, at least one; the last one shorter), each
+    /// with its own choice; `last_step_s` is then the shortest step any window
+    /// took. One copy of the DEM is taken, before the first window that tries a
+    /// long step: a long step that fails in window k restores it and replays the
+    /// windows from there (their tests see the same states, so they choose as
+    /// before, to the bit), window k now from the next shorter step. Without
+    /// windows this is the single choice above, to the bit.
     pub fn run_quiet(&mut self, base_steps: u64) -> Result<u64> {
         let base = self.time_step_s;
         let (quiet, creep) = (self.law.quiet_step_factor, self.law.creep_step_factor);
@@ -2350,40 +2359,62 @@ impl Dem {
             }
             factors.push(quiet);
         }
-        // (one pass over the pairs answers the test for every step; a failed
-        // try leaves the state it was made on)
-        let mut fastest = None;
-        let window = if self.law.quiet_gap_test { base * base_steps as f64 } else { f64::INFINITY };
-        for factor in factors {
-            let long_steps = (base_steps as f64 / factor).ceil() as u64;
+        let w = self.law.step_choice_window_s;
+        let per = if w > 0.0 { ((w / base).round() as u64).clamp(1, base_steps.max(1)) } else { base_steps.max(1) };
+        let windows: Vec<u64> = (0..base_steps.div_ceil(per)).map(|k| per.min(base_steps - k * per)).collect();
+        // per window: the first rung it may try (raised by a failure there), and the steps and step it took
+        let mut first_rung = vec![0usize; windows.len()];
+        let mut took = vec![(0u64, base); windows.len()];
+        // the copy a failed long step is taken again from: the window it was made at, the DEM then
+        let mut snapshot: Option<(usize, Box<Dem>)> = None;
+        let mut k = 0;
+        while k < windows.len() {
+            let n = windows[k];
+            // (one pass over the pairs answers the test for every rung)
             let t0 = std::time::Instant::now();
-            if long_steps >= base_steps || *fastest.get_or_insert_with(|| self.fastest_approach(window)) > self.quiet_limit(base * factor) {
+            let gap_window = if self.law.quiet_gap_test { base * n as f64 } else { f64::INFINITY };
+            let mut fastest = None;
+            let chosen = factors.iter().enumerate().skip(first_rung[k]).find_map(|(r, &factor)| {
+                let long_steps = (n as f64 / factor).ceil() as u64;
+                let allowed = long_steps < n && *fastest.get_or_insert_with(|| self.fastest_approach(gap_window)) <= self.quiet_limit(base * factor);
+                allowed.then_some((r, long_steps))
+            });
+            let Some((rung, long_steps)) = chosen else {
                 self.timers.long_step_s += t0.elapsed().as_secs_f64();
+                self.run(n)?;
+                took[k] = (n, base);
+                k += 1;
                 continue;
+            };
+            if snapshot.is_none() {
+                snapshot = Some((k, Box::new(self.clone())));
             }
-            let snapshot = self.clone();
             self.timers.long_step_s += t0.elapsed().as_secs_f64();
-            self.time_step_s = base * base_steps as f64 / long_steps as f64;
+            self.time_step_s = base * n as f64 / long_steps as f64;
             let r = self.run(long_steps);
             let long_dt = std::mem::replace(&mut self.time_step_s, base);
             match r {
                 Ok(()) => {
-                    self.last_step_s = long_dt;
-                    return Ok(long_steps);
+                    took[k] = (long_steps, long_dt);
+                    k += 1;
                 }
                 Err(Error::Numerical(m)) => {
-                    let timers = self.timers;
-                    *self = snapshot;
-                    self.timers = timers;
-                    self.counters.long_step_retries += 1;
+                    let (from, copy) = snapshot.as_ref().expect("taken before the long step");
+                    let (timers, retries) = (self.timers, self.counters.long_step_retries);
+                    *self = (**copy).clone();
+                    (self.timers, self.counters.long_step_retries) = (timers, retries + 1);
                     self.last_retry = Some(format!("a step of {long_dt:e} s: {m}"));
+                    first_rung[k] = rung + 1;
+                    k = *from;
                 }
                 Err(e) => return Err(e),
             }
         }
-        self.last_step_s = base;
-        self.run(base_steps)?;
-        Ok(base_steps)
+        self.last_step_s = took.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
+        if took.is_empty() {
+            self.last_step_s = base;
+        }
+        Ok(took.iter().map(|t| t.0).sum())
     }
 
     /// Whether every pair of the neighbour lists that approaches, at three times
@@ -2427,6 +2458,9 @@ impl Dem {
                 // (a zero distance: never quiet)
                 return f64::INFINITY;
             }
+            // a touching pair's rebound needs the step its approach did: it counts
+            // at its parting speed, one apart that parts does not
+            let vn = if vn < 0.0 && d < p.r_sum { -vn } else { vn };
             if vn <= 0.0 || inv <= 0.0 {
                 // parting, or at rest relative to each other
                 return 0.0;

@@ -19,7 +19,8 @@ const MAGIC: &[u8; 16] = b"dustball-ckpt\0\0\0";
 /// 4: the history rows' `dem_grains`, `rigid_clusters`, `ballistic_grains`.
 /// 5: the history rows' `dem_step_s`.
 /// 6: the history rows' and the counts' `dem_step_retries`.
-pub const FORMAT_VERSION: u32 = 6;
+/// 7: the history rows' and the counts' `dem_steps`.
+pub const FORMAT_VERSION: u32 = 7;
 
 /// bincode as `bincode::serialize_into` writes it (fixed-width integers,
 /// trailing bytes allowed), reading at most `limit` bytes: a corrupt length

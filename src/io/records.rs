@@ -68,6 +68,8 @@ pub struct HistoryRow {
     pub dem_step_s: f64,
     /// Long DEM transient steps taken again at a shorter step since the start.
     pub dem_step_retries: u32,
+    /// DEM steps taken since the start (the probes' not counted).
+    pub dem_steps: u32,
     pub flow_solutions: u32,
     pub flow_rescalings: u32,
     /// Solves answered by a stored solution at a nearby orientation (`coupling.flow_reuse_angle_deg`).
@@ -205,6 +207,7 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             ("ballistic_grains", u(&|r| r.ballistic_grains)),
             ("dem_step_s", f(&|r| r.dem_step_s)),
             ("dem_step_retries", u(&|r| r.dem_step_retries)),
+            ("dem_steps", u(&|r| r.dem_steps)),
             ("flow_solutions", u(&|r| r.flow_solutions)),
             ("flow_rescalings", u(&|r| r.flow_rescalings)),
             ("flow_reuses", u(&|r| r.flow_reuses)),
@@ -292,6 +295,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             ballistic_grains: opt_u("ballistic_grains", i),
             dem_step_s: if t.has("dem_step_s") { t.f64("dem_step_s")[i] } else { 0.0 },
             dem_step_retries: opt_u("dem_step_retries", i),
+            dem_steps: opt_u("dem_steps", i),
             flow_solutions: sol[i],
             flow_rescalings: resc[i],
             flow_reuses: opt_u("flow_reuses", i),

@@ -110,6 +110,8 @@ pub struct CoupledSummary {
     pub rigid_probes: u64,
     /// Long DEM transient steps taken again at a shorter step (`Dem::run_quiet`).
     pub dem_step_retries: u64,
+    /// DEM steps of the DEM phase (the probes' not counted).
+    pub dem_steps: u64,
     /// Creep speed the last rigid-body probe measured (m/s).
     pub last_probe_creep_speed_m_s: f64,
     pub last_probe_yielding_fraction: f64,
@@ -271,6 +273,7 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         view_factor_solutions: s.counts.view_factor_solutions,
         rigid_probes: s.counts.probes,
         dem_step_retries: s.counts.dem_step_retries,
+        dem_steps: s.counts.dem_steps,
         last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
         last_probe_yielding_fraction: s.mechanics.probe_yielding_fraction,
         last_probe_predicted_deformation_m: s.mechanics.predicted_deformation_m,

@@ -14,7 +14,7 @@ HISTORY = {
     "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
     "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "dem_grains": U32,
-    "rigid_clusters": U32, "ballistic_grains": U32, "dem_step_s": F64, "dem_step_retries": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
+    "rigid_clusters": U32, "ballistic_grains": U32, "dem_step_s": F64, "dem_step_retries": U32, "dem_steps": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
     "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
     "wall_rigid_s": F64, "wall_heat_s": F64, "wall_loads_s": F64, "wall_bookkeeping_s": F64, "wall_output_s": F64, "wall_total_s": F64,
 }
@@ -54,6 +54,15 @@ def test_history_loads_and_is_physical(small_run):
     stepped = dem.dem_step_s.map(lambda s: any(abs(s / f - 1) < 1e-9 for f in (1e-8, 1.25e-8, 2.5e-8, 5e-8, 1e-7)))
     assert (stepped | ((dem.dem_step_s == 0) & (dem.dem_grains == 0))).all()
     assert (np.diff(df["dem_step_retries"].astype(int)) >= 0).all()
+    assert (np.diff(df["dem_steps"].astype(int)) >= 0).all()
+    # a transient step's DEM steps, at its shortest step (dem_step_s), cover at most its flight
+    # (all of it with one choice of step per transient step, dem.step_choice_window_s = 0)
+    steps, t = df["dem_steps"].astype(int).to_numpy(), df["time_s"].to_numpy()
+    for i in range(1, len(df)):
+        if df["dem_step_s"].iloc[i] > 0 and not df["rigid"].iloc[i - 1]:
+            n = steps[i] - steps[i - 1]
+            assert n >= 1
+            assert n * df["dem_step_s"].iloc[i] <= (t[i] - t[i - 1]) * (1 + 1e-9)
     # the wall times are cumulative
     for c in [c for c in df.columns if c.startswith("wall_")]:
         assert (np.diff(df[c]) >= 0).all(), c

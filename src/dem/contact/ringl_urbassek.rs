@@ -51,6 +51,9 @@ pub struct ContactLaw {
     /// The quiet and creep steps' test leaves out pairs that cannot close
     /// their gap within the window (`dem.quiet_gap_test`; `Dem::run_quiet`).
     pub quiet_gap_test: bool,
+    /// The flight time one choice of the step holds for (s; 0: the whole
+    /// call; `dem.step_choice_window_s`; `Dem::run_quiet`).
+    pub step_choice_window_s: f64,
 }
 
 impl ContactLaw {
@@ -72,6 +75,7 @@ impl ContactLaw {
             quiet_step_factor: cfg.dem.quiet_step_factor,
             creep_step_factor: cfg.dem.creep_step_factor,
             quiet_gap_test: cfg.dem.quiet_gap_test,
+            step_choice_window_s: cfg.dem.step_choice_window_s,
         }
     }
 

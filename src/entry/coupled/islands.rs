@@ -501,6 +501,7 @@ impl Mechanics for IslandMotion {
         counts.bonds_broken = at_start.bonds_broken + c.bonds_broken;
         counts.supercritical = at_start.supercritical + c.supercritical_collisions;
         counts.dem_step_retries = at_start.dem_step_retries + c.long_step_retries;
+        counts.dem_steps = at_start.dem_steps + c.steps;
         counts.yielding = c.yielding_contacts;
     }
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {

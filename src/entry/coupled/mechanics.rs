@@ -39,7 +39,8 @@ pub trait Mechanics {
     fn creep(&self) -> Option<(f64, f64)>;
     /// How the last step moved the grains.
     fn population(&self) -> Population;
-    /// The DEM's step in the last step (s; `Dem::run_quiet`), 0 without a DEM.
+    /// The DEM's step in the last step (s; `Dem::run_quiet`; its shortest where
+    /// `dem.step_choice_window_s` cut the step into windows), 0 without a DEM.
     fn dem_step_s(&self) -> f64 {
         0.0
     }
@@ -183,6 +184,7 @@ impl Mechanics for DemMotion {
         counts.bonds_broken = at_start.bonds_broken + c.bonds_broken - c0.bonds_broken;
         counts.supercritical = at_start.supercritical + c.supercritical_collisions - c0.supercritical_collisions;
         counts.dem_step_retries = at_start.dem_step_retries + c.long_step_retries - c0.long_step_retries;
+        counts.dem_steps = at_start.dem_steps + c.steps - c0.steps;
         counts.yielding = c.yielding_contacts;
     }
     fn fragment_motion(&self, grains: &DemGrains, idx: &[usize]) -> (V3, f64) {

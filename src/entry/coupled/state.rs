@@ -66,6 +66,8 @@ pub struct Counts {
     /// Long DEM transient steps (`dem.creep_step_factor`, `dem.quiet_step_factor`)
     /// that failed and were taken again at a shorter step.
     pub dem_step_retries: u64,
+    /// DEM steps of the DEM phase (probes not counted; `dem_steps`).
+    pub dem_steps: u64,
 }
 
 /// The grains in the domain, structure of arrays, in the following frame.
