@@ -5,7 +5,9 @@ docs/data/dem_step_breakup_path_1e8*.json): per column the mean ± the
 seed-to-seed standard deviation and, in brackets, the difference from the
 reference, mean ± standard error over the seeds; the bonds broken against the
 file's first scheme, seed by seed; the share of transient steps at 5e-8 s or
-longer (and at the longest step); the wall time per case.
+longer (and at the longest step; with windows, dem.step_choice_window_s, the
+shortest step of each transient step); the mean DEM step (from the history's
+dem_steps); the wall time per case.
 Usage: python3 scripts/breakup_against_reference.py runs/dem_step_breakup/breakup_<schemes>.json
 """
 import json
@@ -21,8 +23,8 @@ cases = json.load(open(sys.argv[1]))["cases"]
 schemes = list(dict.fromkeys(c["scheme"] for c in cases))
 base = {c["seed"]: c for c in cases if c["scheme"] == schemes[0]}
 cols = ["bonds_broken", "bonds_formed", "fragments", "largest_fragment_grains", "porosity"]
-print("| scheme | " + " | ".join(f"{c} (− ref)" for c in cols) + " | bonds broken − first scheme | share of transient steps at 5e-8 s or longer (at the longest) | wall per case (s) |")
-print("|---|" + "---|" * (len(cols) + 3))
+print("| scheme | " + " | ".join(f"{c} (− ref)" for c in cols) + " | bonds broken − first scheme | share of transient steps at 5e-8 s or longer (at the longest) | mean DEM step (s) | wall per case (s) |")
+print("|---|" + "---|" * (len(cols) + 4))
 for s in schemes:
     rs = [c for c in cases if c["scheme"] == s]
     cells = []
@@ -35,4 +37,6 @@ for s in schemes:
     share = np.mean([sum(v for k, v in r["dem_step_share"].items() if float(k) > 4e-8) for r in rs])
     longest = np.mean([max(r["dem_step_share"].items(), key=lambda kv: float(kv[0]))[1] for r in rs])
     w = np.mean([r["wall_s"] for r in rs])
-    print(f"| {s.split(' ')[0]} | " + " | ".join(cells) + f" | {db.mean():+.2f} ± {db.std(ddof=1)/np.sqrt(len(db)):.2g} | {100*share:.0f} % ({100*longest:.0f} %) | {w:.1f} |")
+    # (the runs before the history's dem_steps column have no mean step)
+    mean_step = f"{np.mean([r['mean_step_s'] for r in rs]):.3g}" if all("mean_step_s" in r for r in rs) else "–"
+    print(f"| {s.split(' ')[0]} | " + " | ".join(cells) + f" | {db.mean():+.2f} ± {db.std(ddof=1)/np.sqrt(len(db)):.2g} | {100*share:.0f} % ({100*longest:.0f} %) | {mean_step} | {w:.1f} |")

@@ -49,9 +49,10 @@ fn cold() -> ContactLaw {
 /// session) and the quiet test of every approaching pair (`dem.quiet_gap_test`
 /// off, the default before 2026-12-25's seventeenth session), at which the
 /// tests of the quiet and creep steps' choices state their speeds and step
-/// counts.
+/// counts, with one choice of step per call (`dem.step_choice_window_s = 0`,
+/// the default before the nineteenth session).
 fn law_125() -> ContactLaw {
-    ContactLaw { quiet_step_factor: 1.25, creep_step_factor: 5.0, quiet_gap_test: false, ..law() }
+    ContactLaw { quiet_step_factor: 1.25, creep_step_factor: 5.0, quiet_gap_test: false, step_choice_window_s: 0.0, ..law() }
 }
 
 #[test]
@@ -801,7 +802,8 @@ fn the_default_creep_step_falls_back_by_halvings_before_the_quiet_step() {
     let defaults = law();
     assert_eq!(defaults.creep_step_factor, 10.0, "the default of dem.creep_step_factor");
     // (every approaching pair counted: the pair below is 2 µm apart)
-    let law = ContactLaw { quiet_gap_test: false, ..defaults };
+    // (one choice per call: the windows have their own test below)
+    let law = ContactLaw { quiet_gap_test: false, step_choice_window_s: 0.0, ..defaults };
     // 1e-7 s allows a 32nd of the approach speed 5e-8 s allows (the fifth power):
     // 10 µm/s creeps at 1e-7 s, 1 mm/s only at 5e-8 s, 3 mm/s only at the quiet step
     let quiet = |speed: f64, dt: f64| Dem::new(law, closing_pair(speed), 1e-8, 0.17).quiet(dt);
@@ -835,8 +837,8 @@ fn the_default_creep_step_falls_back_by_halvings_before_the_quiet_step() {
 
 #[test]
 fn a_transient_step_cut_into_windows_chooses_the_step_in_each() {
-    let law = law();
-    assert_eq!(law.step_choice_window_s, 0.0, "the default: one choice per call");
+    assert_eq!(law().step_choice_window_s, 5e-7, "the default of dem.step_choice_window_s");
+    let law = ContactLaw { step_choice_window_s: 0.0, ..law() };
     let windowed = ContactLaw { step_choice_window_s: 1e-6, ..law };
     // every window of a creeping pair takes what the whole call takes (1e-7 s),
     // to the bit: the same steps, run in five calls of ten
@@ -891,7 +893,7 @@ fn a_window_whose_long_step_meets_an_impact_is_taken_again_from_the_one_copy() {
     // where they touch, whose long step fails there. The copy taken before the
     // first window is restored, the windows before replayed to the bit, and
     // that window goes down the ladder to 1e-8 s
-    let law = law();
+    let law = ContactLaw { step_choice_window_s: 0.0, ..law() };
     let windowed = ContactLaw { step_choice_window_s: 1e-6, ..law };
     let mut cut = Dem::new(windowed, far_pair(8.8e-6, 3.0), 1e-8, 0.17);
     let steps = cut.run_quiet(1000).unwrap();

@@ -480,9 +480,17 @@ pub struct Dem {
     /// shorter where it does not divide), and each window takes the longest
     /// step of the creep step's ladder that its own test allows (with the gap
     /// test over the window). One fast pair then holds the short step only in
-    /// the windows where it is fast, not for the whole transient step. 0: one
-    /// choice per transient step (the behaviour before 2026-12-25's nineteenth
-    /// session).
+    /// the windows where it is fast, not for the whole transient step. A long
+    /// step that fails is taken again shorter from one copy of the DEM per
+    /// transient step (the windows before it replayed to the bit). Default
+    /// 5e-7 (since 2026-12-25's nineteenth session): draconid96's DEM through
+    /// the start of its break-up (0.6 ms from 123 km) takes 33 % fewer steps
+    /// and runs 1.35 times faster than with one choice per transient step, the
+    /// two runs 2e-3 of the deformation apart with the same bonds; the
+    /// breaking aggregate breaks +3.4 ± 0.8 bonds against the reference's
+    /// 158.9 ± 8.3 (one choice: +1.75 ± 1.5) in 0.63 of the wall time
+    /// (docs/validation.md and docs/benchmarks.md, "The step chosen per
+    /// 0.5 µs"). 0: one choice per transient step (the behaviour before).
     pub step_choice_window_s: f64,
 }
 
@@ -532,7 +540,7 @@ impl Default for Dem {
             quiet_step_factor: 2.5,
             creep_step_factor: 10.0,
             quiet_gap_test: true,
-            step_choice_window_s: 0.0,
+            step_choice_window_s: 5e-7,
         }
     }
 }
