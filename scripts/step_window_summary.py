@@ -7,8 +7,11 @@ step, the bond counters and porosity at the end, and the rms non-rigid
 displacement between the case's grains and the first case's (after the best
 rigid fit), against the first case's own non-rigid displacement from the
 aggregate.
+With FROM=<s> in the environment it also gives the flight per wall second and
+the DEM steps after FROM seconds of DEM (where bonds break).
 Usage: python3 scripts/step_window_summary.py <run folder> <height> <case,case,...> <rounds>
 """
+import os
 import json, sys, statistics as st
 import numpy as np, polars as pl
 sys.path.insert(0, "scripts")
@@ -19,8 +22,10 @@ xyz = ["x_m", "y_m", "z_m"]
 agg = pl.read_parquet(f"{R}/aggregate.parquet").sort("grain_id")
 m, a = agg["mass_kg"].to_numpy(), agg.select(xyz).to_numpy()
 print(f"height {H} m; the difference is from the first case of the same round")
-print("| round | case | per 5 µs step, median (s) | DEM phase (s) | flight µs/s | DEM steps | mean step (s) | transient steps at each shortest step | bonds broken / formed | porosity | apart from the first case (of its deformation) |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+FROM = float(os.environ["FROM"]) if os.environ.get("FROM") else None
+after = f" | after {FROM} s: flight µs/s, DEM steps" if FROM else ""
+print("| round | case | per 5 µs step, median (s) | DEM phase (s) | flight µs/s | DEM steps | mean step (s) | transient steps at each shortest step | bonds broken / formed | porosity | apart from the first case (of its deformation)" + after + " |")
+print("|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if FROM else ""))
 for r in range(1, rounds + 1):
     ref = None
     for c in cases:
@@ -36,7 +41,12 @@ for r in range(1, rounds + 1):
             ref, dref = sep, non_rigid_rms(a, sep, m)
         dd = non_rigid_rms(ref, sep, m)
         share = h["dem_step_s"].value_counts(normalize=True).sort("dem_step_s")
+        tail = ""
+        if FROM:
+            i = int(np.searchsorted(h["time_s"].to_numpy(), FROM - 1e-12))
+            cum = np.cumsum(t / h["dem_step_s"].to_numpy()) if "dem_steps" not in h.columns else h["dem_steps"].to_numpy()
+            tail = f" | {(h['time_s'][-1] - h['time_s'][i]) / (w[-1] - w[i + 1]) * 1e6:.2f}, {int(round(cum[-1] - cum[i]))}"
         shares = ", ".join(f"{x:.3g} s: {100 * y:.0f} %" for x, y in share.iter_rows())
         print(f"| {r} | {c} | {st.median(steps):.3f} | {s['wall_dem_s']:.1f} | {s['dem_time_s'] / s['wall_dem_s'] * 1e6:.2f} | {n} | "
               f"{s['dem_time_s'] / n:.3g} | {shares} | {h['bonds_broken'][-1]} / {h['bonds_formed'][-1]} | {h['porosity'][-1]:.9f} | "
-              f"{dd:.2e} m = {dd / dref:.2e} |")
+              f"{dd:.2e} m = {dd / dref:.2e}{tail} |")

@@ -2376,7 +2376,8 @@ impl Dem {
             let mut fastest = None;
             let chosen = factors.iter().enumerate().skip(first_rung[k]).find_map(|(r, &factor)| {
                 let long_steps = (n as f64 / factor).ceil() as u64;
-                let allowed = long_steps < n && *fastest.get_or_insert_with(|| self.fastest_approach(gap_window)) <= self.quiet_limit(base * factor);
+                let allowed =
+                    long_steps < n && *fastest.get_or_insert_with(|| self.fastest_approach(gap_window)) <= self.quiet_limit(base * factor);
                 allowed.then_some((r, long_steps))
             });
             let Some((rung, long_steps)) = chosen else {
