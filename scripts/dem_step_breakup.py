@@ -100,6 +100,11 @@ SCHEMES = {
     "win1 (implicit, path, warm-started sweep, the step chosen per 1 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=1e-6"],
     "win05 (implicit, path, warm-started sweep, the step chosen per 0.5 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=5e-7"],
     "win025 (implicit, path, warm-started sweep, the step chosen per 0.25 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=2.5e-7"],
+    # issue 16, 2026-12-25 (twentieth session): the pairs a long step cannot resolve, with their grains' other
+    # pairs, in substeps (dem.local_step_max_grains; the small aggregate has 396 grains)
+    "local40 (implicit, path, warm-started sweep, local stepping of at most 40 grains)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=40"],
+    "local100 (implicit, path, warm-started sweep, local stepping of at most 100 grains)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=100"],
+    "local400 (implicit, path, warm-started sweep, local stepping of every grain)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=400"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters

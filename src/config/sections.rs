@@ -492,6 +492,13 @@ pub struct Dem {
     /// (docs/validation.md and docs/benchmarks.md, "The step chosen per
     /// 0.5 µs"). 0: one choice per transient step (the behaviour before).
     pub step_choice_window_s: f64,
+    /// Local (multirate) stepping: while a long step is taken (creep or quiet
+    /// step), the normal forces of the pairs it cannot resolve, with every other
+    /// pair of their grains, integrated over it in explicit substeps of at most
+    /// a quarter of `time_step_s` (docs/model.md, "The fast pairs' normal forces
+    /// in substeps"), when no more than this many grains need it; 0: off (a
+    /// collision anywhere holds the whole aggregate at the short step).
+    pub local_step_max_grains: usize,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -541,6 +548,7 @@ impl Default for Dem {
             creep_step_factor: 10.0,
             quiet_gap_test: true,
             step_choice_window_s: 5e-7,
+            local_step_max_grains: 0,
         }
     }
 }

@@ -23,6 +23,8 @@
 //! scheme; stable only below ~5e-9 s).
 
 mod clumps;
+mod local;
+pub use local::LocalStats;
 
 pub use clumps::NO_CLUMP;
 
@@ -453,6 +455,8 @@ pub struct Dem {
     /// since [`Dem::clear_yielded`] (what a clump may be made of).
     pub track_yield: bool,
     pair_yielded: Flags,
+    /// The local stepping's state (`dem.local_step_max_grains`, module `local`).
+    local: local::Local,
 }
 
 /// Fewest steps to the deepest overlap of a new contact (an elastic Hertz
@@ -789,6 +793,7 @@ impl Dem {
             last_retry: None,
             track_yield: false,
             pair_yielded: Flags::default(),
+            local: local::Local::default(),
             grains,
         };
         d.rebuild();
@@ -884,6 +889,8 @@ impl Dem {
     /// Pairs within the sum of the radii plus the skin, from a cell grid;
     /// contact flags carried over; the per-grain pair lists rebuilt.
     fn rebuild(&mut self) {
+        // (the local stepping's pairs found again in the new lists)
+        let local = self.local.on().then(|| self.local_pair_grains());
         let g = &self.grains;
         let n = g.len();
         let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
@@ -1059,6 +1066,9 @@ impl Dem {
 
         self.at_rebuild = g.position.clone();
         self.counters.neighbour_rebuilds += 1;
+        if let Some(old) = local {
+            self.local_remap(&old);
+        }
     }
 
     /// Contact forces and moments per grain; with `kick_dt`, also the second
@@ -1417,6 +1427,8 @@ impl Dem {
             self.counters.yielding_contacts = capped;
         }
         self.counters.bonds -= broken.min(self.counters.bonds);
+        // the pairs the local stepping sub-steps act in its substeps only
+        self.local_exclude();
         let t1 = std::time::Instant::now();
         self.timers.pairs_s += (t1 - t0).as_secs_f64();
         if implicit && kick_dt.is_some() && self.defer_kick {
@@ -1601,6 +1613,8 @@ impl Dem {
 
     /// Steps 1–4 of the module docs.
     fn step_implicit(&mut self) -> Result<()> {
+        // 0. the pairs whose normal forces this long step takes in substeps (`local`)
+        self.local_update()?;
         let t_start = std::time::Instant::now();
         let dt = self.time_step_s;
         let parallel = self.parallel;
@@ -1720,8 +1734,11 @@ impl Dem {
         let (clump_disp2, clump_work) = self.clump_drift(dt);
         self.external_work_J += clump_work;
         self.timers.drift_s += t_drift.elapsed().as_secs_f64();
+        // 3'. the sub-stepped grains where their pairs' normal forces take them (`local`)
+        let (local_disp2, local_work) = self.local_substeps(dt)?;
+        self.external_work_J += local_work;
         // 4. normal forces at the new positions, second half kick
-        self.finish_step(max_disp2.max(clump_disp2), dt)
+        self.finish_step(max_disp2.max(clump_disp2).max(local_disp2), dt)
     }
 
     /// The largest difference between a grain's kept warm-start sums
@@ -2374,12 +2391,25 @@ impl Dem {
             let t0 = std::time::Instant::now();
             let gap_window = if self.law.quiet_gap_test { base * n as f64 } else { f64::INFINITY };
             let mut fastest = None;
-            let chosen = factors.iter().enumerate().skip(first_rung[k]).find_map(|(r, &factor)| {
-                let long_steps = (n as f64 / factor).ceil() as u64;
-                let allowed =
-                    long_steps < n && *fastest.get_or_insert_with(|| self.fastest_approach(gap_window)) <= self.quiet_limit(base * factor);
-                allowed.then_some((r, long_steps))
-            });
+            // local stepping: the window's first rung, the pairs it cannot resolve in
+            // substeps, while they are few (their grains and their other pairs' grains)
+            let top = first_rung[k];
+            let local = (self.local_available() && top < factors.len())
+                .then(|| {
+                    let long_steps = (n as f64 / factors[top]).ceil() as u64;
+                    let limit = self.quiet_limit(base * factors[top]);
+                    (long_steps < n).then(|| self.local_selection(limit, gap_window, None).map(|sel| (limit, long_steps, sel))).flatten()
+                })
+                .flatten();
+            let chosen = match &local {
+                Some((_, long_steps, _)) => Some((top, *long_steps)),
+                None => factors.iter().enumerate().skip(first_rung[k]).find_map(|(r, &factor)| {
+                    let long_steps = (n as f64 / factor).ceil() as u64;
+                    let allowed = long_steps < n
+                        && *fastest.get_or_insert_with(|| self.fastest_approach(gap_window)) <= self.quiet_limit(base * factor);
+                    allowed.then_some((r, long_steps))
+                }),
+            };
             let Some((rung, long_steps)) = chosen else {
                 self.timers.long_step_s += t0.elapsed().as_secs_f64();
                 self.run(n)?;
@@ -2392,7 +2422,14 @@ impl Dem {
             }
             self.timers.long_step_s += t0.elapsed().as_secs_f64();
             self.time_step_s = base * n as f64 / long_steps as f64;
+            // (with no pair to sub-step yet: a pair new to the lists joins at a step's start)
+            if let Some((limit, _, sel)) = local.as_ref() {
+                self.local_begin(*limit, gap_window, Some(sel.clone()), base);
+            }
             let r = self.run(long_steps);
+            if local.is_some() && r.is_ok() {
+                self.local_end();
+            }
             let long_dt = std::mem::replace(&mut self.time_step_s, base);
             match r {
                 Ok(()) => {
@@ -2438,6 +2475,38 @@ impl Dem {
         25.0 / (16.0 * (min_collision_steps(&self.law) * dt).powi(5))
     }
 
+    /// [`Dem::fastest_approach`]'s measure of pair `k`: 3 v_n (inv k_h)² (0
+    /// parting or out of reach within `window_s`, infinite at zero distance).
+    #[inline(always)]
+    fn approach_metric(&self, k: usize, window_s: f64) -> f64 {
+        let (g, law) = (&self.grains, &self.law);
+        let p = &self.pairs[k];
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (xi, xj) = (&g.position[i], &g.position[j]);
+        let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
+        let d = norm(d_vec);
+        let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
+        let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
+        let inv = g.inv_mass[i] + g.inv_mass[j];
+        if vn.is_nan() {
+            // (a zero distance: never quiet)
+            return f64::INFINITY;
+        }
+        // a touching pair's rebound needs the step its approach did: it counts
+        // at its parting speed, one apart that parts does not
+        let vn = if vn < 0.0 && d < p.r_sum { -vn } else { vn };
+        if vn <= 0.0 || inv <= 0.0 {
+            // parting, or at rest relative to each other
+            return 0.0;
+        }
+        if d - p.r_sum > QUIET_SPEED_MARGIN * vn * window_s {
+            // apart, and not touching within the window
+            return 0.0;
+        }
+        let k_h = self.consts[k].k_hertz(law);
+        QUIET_SPEED_MARGIN * vn * (inv * k_h) * (inv * k_h)
+    }
+
     /// The largest 3 v_n (inv k_h)² over the pairs of the neighbour lists that
     /// approach (v_n > 0; inv the sum of their inverse masses, k_h their Hertz
     /// factor), 0 if none does, infinite for a pair at zero distance: one pass
@@ -2445,34 +2514,7 @@ impl Dem {
     /// 3 v_n `window_s` is left out (it cannot touch within the window at three
     /// times its speed: `dem.quiet_gap_test`; infinite: every pair counts).
     fn fastest_approach(&self, window_s: f64) -> f64 {
-        let (g, law) = (&self.grains, &self.law);
-        let approach = |k: usize| -> f64 {
-            let p = &self.pairs[k];
-            let (i, j) = (p.i as usize, p.j as usize);
-            let (xi, xj) = (&g.position[i], &g.position[j]);
-            let d_vec = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
-            let d = norm(d_vec);
-            let (vi, vj) = (&g.velocity[i], &g.velocity[j]);
-            let vn = ((vi[0] - vj[0]) * d_vec[0] + (vi[1] - vj[1]) * d_vec[1] + (vi[2] - vj[2]) * d_vec[2]) / d;
-            let inv = g.inv_mass[i] + g.inv_mass[j];
-            if vn.is_nan() {
-                // (a zero distance: never quiet)
-                return f64::INFINITY;
-            }
-            // a touching pair's rebound needs the step its approach did: it counts
-            // at its parting speed, one apart that parts does not
-            let vn = if vn < 0.0 && d < p.r_sum { -vn } else { vn };
-            if vn <= 0.0 || inv <= 0.0 {
-                // parting, or at rest relative to each other
-                return 0.0;
-            }
-            if d - p.r_sum > QUIET_SPEED_MARGIN * vn * window_s {
-                // apart, and not touching within the window
-                return 0.0;
-            }
-            let k_h = self.consts[k].k_hertz(law);
-            QUIET_SPEED_MARGIN * vn * (inv * k_h) * (inv * k_h)
-        };
+        let approach = |k: usize| self.approach_metric(k, window_s);
         let n = self.pairs.len();
         if self.parallel {
             (0..n).into_par_iter().with_min_len(CHUNK).map(approach).reduce(|| 0.0, f64::max)

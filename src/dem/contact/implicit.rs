@@ -321,6 +321,13 @@ fn second_half<R: Real>(c: R, k_h: R, s: &NormalState<R>, dt: f64) -> R {
     R::select(s.last.ge(zero), stepped, R::select(s.now.gt(zero), c * now, zero))
 }
 
+/// [`second_half`] for one pair: the impulse of the normal dissipation
+/// still due from its last step (`c` = (2/3) k_h A with A = `a`), which a
+/// pair that leaves the sweep takes at once (the local stepping).
+pub fn normal_impulse_due(a: f64, k_h: f64, s: &NormalState, dt: f64) -> f64 {
+    second_half(2.0 / 3.0 * k_h * a, k_h, s, dt)
+}
+
 /// The force loop's part of the normal dissipation "path": the state of a pair
 /// at overlap `overlap` (≤ 0 apart) for the coming sweep, from its state `prev`
 /// at the last one (`shift`: a step has passed since; false when the forces are

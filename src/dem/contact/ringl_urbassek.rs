@@ -54,6 +54,9 @@ pub struct ContactLaw {
     /// The flight time one choice of the step holds for (s; 0: the whole
     /// call; `dem.step_choice_window_s`; `Dem::run_quiet`).
     pub step_choice_window_s: f64,
+    /// Most grains whose pairs' normal forces a long step takes in substeps
+    /// (0: none; `dem.local_step_max_grains`; `Dem::run_quiet`).
+    pub local_step_max_grains: usize,
 }
 
 impl ContactLaw {
@@ -76,6 +79,7 @@ impl ContactLaw {
             creep_step_factor: cfg.dem.creep_step_factor,
             quiet_gap_test: cfg.dem.quiet_gap_test,
             step_choice_window_s: cfg.dem.step_choice_window_s,
+            local_step_max_grains: cfg.dem.local_step_max_grains,
         }
     }
 
