@@ -15,6 +15,12 @@ fn law() -> ContactLaw {
     ContactLaw::new(&Config::default())
 }
 
+/// The default law without local stepping (`dem.local_step_max_grains = 0`,
+/// the behaviour before 2026-12-25's twentieth session).
+fn no_local() -> ContactLaw {
+    ContactLaw { local_step_max_grains: 0, ..law() }
+}
+
 /// The default law with local stepping of at most `n` grains.
 fn local(n: usize) -> ContactLaw {
     ContactLaw { local_step_max_grains: n, ..law() }
@@ -78,6 +84,11 @@ fn aimed(g: Grains, speed: f64) -> Grains {
 }
 
 #[test]
+fn the_default_takes_up_to_2000_grains_in_substeps() {
+    assert_eq!(law().local_step_max_grains, 2000, "the default of dem.local_step_max_grains");
+}
+
+#[test]
 fn a_two_grain_impact_in_substeps_matches_the_papers_step() {
     // head-on at 0.3, 1 and 3 m/s and off-centre at 1 and 3 m/s, over 20 µs:
     // the long step of 1e-7 s with the pair in substeps against the paper's
@@ -126,7 +137,7 @@ fn a_cluster_hit_at_1_m_s_keeps_its_momenta_and_takes_a_third_of_the_steps() {
         assert!((l1[k] - l0[k]).abs() < 1e-9 * scale_l, "angular momentum {k}: {} -> {}", l0[k], l1[k]);
     }
     let reference = run(paper(), g.clone(), 1e-9, flight);
-    let default = run(law(), g, 1e-8, flight);
+    let default = run(no_local(), g, 1e-8, flight);
     let drift = |d: &Dem| {
         let (p, l) = (d.grains.momentum(), d.grains.angular_momentum());
         (
@@ -166,7 +177,7 @@ fn impacts_at_1_m_s_on_eight_aggregates_break_the_bonds_of_the_papers_step() {
         let n = g.len();
         let reference = run(paper(), g.clone(), 1e-9, 2e-5);
         let loc = run(local(n / 2), g.clone(), 1e-8, 2e-5);
-        let default = run(law(), g, 1e-8, 2e-5);
+        let default = run(no_local(), g, 1e-8, 2e-5);
         let c = |d: &Dem| (d.counters.bonds_formed as i64, d.counters.bonds_broken as i64, d.counters.supercritical_collisions);
         println!(
             "aggregate {seed}, {n} grains: paper {:?}, local {:?} in {} steps (at most {} grains sub-stepped), default {:?} in {} steps",
@@ -196,12 +207,12 @@ fn with_nothing_fast_or_too_many_grains_fast_the_local_stepping_changes_no_bit()
     let l = law();
     let mut creep = pair(-equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(R, R)), 0.0, 0.0);
     creep.velocity[1] = [0.0, 1e-4, 0.0];
-    let (a, b) = (run(local(10), creep.clone(), 1e-8, 2e-5), run(law(), creep, 1e-8, 2e-5));
+    let (a, b) = (run(local(10), creep.clone(), 1e-8, 2e-5), run(no_local(), creep, 1e-8, 2e-5));
     assert_eq!(a.local_stats().long_steps, 0);
     assert_eq!((a.grains.position.clone(), a.grains.velocity.clone()), (b.grains.position.clone(), b.grains.velocity.clone()));
     // an impact on a cluster with room for one grain only: the old ladder
     let g = hit_cluster(1.0);
-    let (a, b) = (run(local(1), g.clone(), 1e-8, 5e-6), run(law(), g, 1e-8, 5e-6));
+    let (a, b) = (run(local(1), g.clone(), 1e-8, 5e-6), run(no_local(), g, 1e-8, 5e-6));
     assert_eq!(a.local_stats().long_steps, 0);
     assert_eq!(a.counters.steps, b.counters.steps);
     assert_eq!((a.grains.position.clone(), a.grains.velocity.clone()), (b.grains.position.clone(), b.grains.velocity.clone()));

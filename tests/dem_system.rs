@@ -12,8 +12,11 @@ use rand::{RngExt, SeedableRng};
 
 const R: f64 = 25e-6;
 
+/// The default law without local stepping (`dem.local_step_max_grains = 0`):
+/// these tests state the global ladder's steps; tests/dem_local.rs has the
+/// local stepping's.
 fn law() -> ContactLaw {
-    ContactLaw::new(&Config::default())
+    ContactLaw { local_step_max_grains: 0, ..ContactLaw::new(&Config::default()) }
 }
 
 fn eq_distance(ri: f64, rj: f64) -> f64 {

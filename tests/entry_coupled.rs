@@ -621,8 +621,12 @@ mod partial_rigid {
 
     const R: f64 = 30e-6;
 
+    /// The default configuration without local stepping: a DEM with rigid
+    /// clumps takes none (`Dem::local_available`), and these tests hold
+    /// `"partial-rigid"` to the DEM's own results.
     fn setup() -> (Config, Setup) {
-        let cfg = Config::default();
+        let mut cfg = Config::default();
+        cfg.dem.local_step_max_grains = 0;
         let s = Setup::new(&cfg, R).unwrap();
         (cfg, s)
     }

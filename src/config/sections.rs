@@ -497,7 +497,12 @@ pub struct Dem {
     /// pair of their grains, integrated over it in explicit substeps of at most
     /// a quarter of `time_step_s` (docs/model.md, "The fast pairs' normal forces
     /// in substeps"), when no more than this many grains need it; 0: off (a
-    /// collision anywhere holds the whole aggregate at the short step).
+    /// collision anywhere holds the whole aggregate at the short step, the
+    /// behaviour before). 2000 (since 2026-12-25's twentieth session):
+    /// draconid96's DEM 0.6–1.5 ms into its break-up at 123 km takes 3.6 times
+    /// fewer steps and runs 2.2–2.3 times faster, with the breaking aggregate
+    /// inside the reference's seed-to-seed spread (docs/validation.md and
+    /// docs/benchmarks.md, "The fast pairs' contacts in substeps").
     pub local_step_max_grains: usize,
 }
 
@@ -548,7 +553,7 @@ impl Default for Dem {
             creep_step_factor: 10.0,
             quiet_gap_test: true,
             step_choice_window_s: 5e-7,
-            local_step_max_grains: 0,
+            local_step_max_grains: 2000,
         }
     }
 }

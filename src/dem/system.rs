@@ -451,6 +451,9 @@ pub struct Dem {
     /// last long step that failed (`counters.long_step_retries` counts them).
     pub last_step_s: f64,
     pub last_retry: Option<String>,
+    /// The most grains a long step of the last [`Dem::run_quiet`] took in
+    /// substeps (`dem.local_step_max_grains`; 0: none).
+    pub last_local_grains: u64,
     /// With `track_yield`, which pairs had a damper at its cap in a sweep
     /// since [`Dem::clear_yielded`] (what a clump may be made of).
     pub track_yield: bool,
@@ -791,6 +794,7 @@ impl Dem {
             clumps_dissolved: 0,
             last_step_s: 0.0,
             last_retry: None,
+            last_local_grains: 0,
             track_yield: false,
             pair_yielded: Flags::default(),
             local: local::Local::default(),
@@ -2384,6 +2388,7 @@ impl Dem {
         let mut took = vec![(0u64, base); windows.len()];
         // the copy a failed long step is taken again from: the window it was made at, the DEM then
         let mut snapshot: Option<(usize, Box<Dem>)> = None;
+        self.local.stats.call_max_grains = 0;
         let mut k = 0;
         while k < windows.len() {
             let n = windows[k];
@@ -2448,6 +2453,7 @@ impl Dem {
                 Err(e) => return Err(e),
             }
         }
+        self.last_local_grains = self.local.stats.call_max_grains;
         self.last_step_s = took.iter().map(|t| t.1).fold(f64::INFINITY, f64::min);
         if took.is_empty() {
             self.last_step_s = base;

@@ -20,7 +20,8 @@ const MAGIC: &[u8; 16] = b"dustball-ckpt\0\0\0";
 /// 5: the history rows' `dem_step_s`.
 /// 6: the history rows' and the counts' `dem_step_retries`.
 /// 7: the history rows' and the counts' `dem_steps`.
-pub const FORMAT_VERSION: u32 = 7;
+/// 8: the history rows' `dem_local_grains`.
+pub const FORMAT_VERSION: u32 = 8;
 
 /// bincode as `bincode::serialize_into` writes it (fixed-width integers,
 /// trailing bytes allowed), reading at most `limit` bytes: a corrupt length

@@ -70,6 +70,9 @@ pub struct HistoryRow {
     pub dem_step_retries: u32,
     /// DEM steps taken since the start (the probes' not counted).
     pub dem_steps: u32,
+    /// The most grains a long DEM step of this step took in substeps
+    /// (`dem.local_step_max_grains`), 0 without.
+    pub dem_local_grains: u32,
     pub flow_solutions: u32,
     pub flow_rescalings: u32,
     /// Solves answered by a stored solution at a nearby orientation (`coupling.flow_reuse_angle_deg`).
@@ -208,6 +211,7 @@ pub fn write_history(path: &Path, rows: &[HistoryRow], meta: &ArtifactMeta) -> R
             ("dem_step_s", f(&|r| r.dem_step_s)),
             ("dem_step_retries", u(&|r| r.dem_step_retries)),
             ("dem_steps", u(&|r| r.dem_steps)),
+            ("dem_local_grains", u(&|r| r.dem_local_grains)),
             ("flow_solutions", u(&|r| r.flow_solutions)),
             ("flow_rescalings", u(&|r| r.flow_rescalings)),
             ("flow_reuses", u(&|r| r.flow_reuses)),
@@ -296,6 +300,7 @@ pub fn read_history(path: &Path) -> Result<Vec<HistoryRow>> {
             dem_step_s: if t.has("dem_step_s") { t.f64("dem_step_s")[i] } else { 0.0 },
             dem_step_retries: opt_u("dem_step_retries", i),
             dem_steps: opt_u("dem_steps", i),
+            dem_local_grains: opt_u("dem_local_grains", i),
             flow_solutions: sol[i],
             flow_rescalings: resc[i],
             flow_reuses: opt_u("flow_reuses", i),

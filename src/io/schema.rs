@@ -123,6 +123,7 @@ pub const ENTRY_HISTORY: TableSchema = TableSchema {
         derived("ballistic_grains", DType::U32, "", "lone grains with no neighbour within reach, flown ballistic in this step (\"partial-rigid\")"),
         derived("dem_step_s", DType::F64, "s", "the DEM's time step in this step: dem.time_step_s times dem.creep_step_factor (or one of its halvings) or dem.quiet_step_factor where no pair approaches fast, else times 1; the shortest of the step's windows where dem.step_choice_window_s cuts it into windows; 0 without a DEM"),
         derived("dem_steps", DType::U32, "", "DEM steps taken since the start (the rigid-phase probes not counted): its difference between rows is the steps of a transient step"),
+        derived("dem_local_grains", DType::U32, "", "the most grains any long DEM step of this step took in substeps (dem.local_step_max_grains: the pairs it cannot resolve and their grains' other pairs); 0 without"),
         derived("dem_step_retries", DType::U32, "", "long DEM transient steps (dem.creep_step_factor, dem.quiet_step_factor) that failed and were taken again at a shorter step, since the start"),
         col("flow_solutions", DType::U32, "", "stationary flow solutions so far"),
         col("flow_rescalings", DType::U32, "", "rescalings of the last solution for density and speed so far"),

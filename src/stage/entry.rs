@@ -112,6 +112,9 @@ pub struct CoupledSummary {
     pub dem_step_retries: u64,
     /// DEM steps of the DEM phase (the probes' not counted).
     pub dem_steps: u64,
+    /// The most grains a long DEM step took in substeps (the history's
+    /// largest `dem_local_grains`; `dem.local_step_max_grains`).
+    pub dem_local_grains_max: u64,
     /// Creep speed the last rigid-body probe measured (m/s).
     pub last_probe_creep_speed_m_s: f64,
     pub last_probe_yielding_fraction: f64,
@@ -274,6 +277,7 @@ fn summary(s: &State, resumed: bool, run_dir: &Path) -> CoupledSummary {
         rigid_probes: s.counts.probes,
         dem_step_retries: s.counts.dem_step_retries,
         dem_steps: s.counts.dem_steps,
+        dem_local_grains_max: s.record.history.iter().map(|r| r.dem_local_grains as u64).max().unwrap_or(0),
         last_probe_creep_speed_m_s: s.mechanics.creep_speed_m_s,
         last_probe_yielding_fraction: s.mechanics.probe_yielding_fraction,
         last_probe_predicted_deformation_m: s.mechanics.predicted_deformation_m,

@@ -14,7 +14,7 @@ HISTORY = {
     "supercritical_collisions": U32, "yielding_contacts": U32, "largest_fragment_grains": U32, "fragments": U32,
     "grains_in_domain": U32, "rotation_frequency_Hz": F64, "temperature_min_K": F64, "temperature_mean_K": F64,
     "temperature_max_K": F64, "mass_lost_kg": F64, "rigid": "bool", "dem_grains": U32,
-    "rigid_clusters": U32, "ballistic_grains": U32, "dem_step_s": F64, "dem_step_retries": U32, "dem_steps": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
+    "rigid_clusters": U32, "ballistic_grains": U32, "dem_step_s": F64, "dem_step_retries": U32, "dem_steps": U32, "dem_local_grains": U32, "flow_solutions": U32, "flow_rescalings": U32, "flow_reuses": U32,
     "view_factor_solutions": U32, "wall_flow_s": F64, "wall_view_factors_s": F64, "wall_dem_s": F64,
     "wall_rigid_s": F64, "wall_heat_s": F64, "wall_loads_s": F64, "wall_bookkeeping_s": F64, "wall_output_s": F64, "wall_total_s": F64,
 }
@@ -63,6 +63,9 @@ def test_history_loads_and_is_physical(small_run):
             n = steps[i] - steps[i - 1]
             assert n >= 1
             assert n * df["dem_step_s"].iloc[i] <= (t[i] - t[i - 1]) * (1 + 1e-9)
+    # the grains in substeps (dem.local_step_max_grains): none in the rigid phase, never more than the domain's
+    assert (rigid.dem_local_grains == 0).all()
+    assert (df["dem_local_grains"].astype(int) <= df["grains_in_domain"].astype(int)).all()
     # the wall times are cumulative
     for c in [c for c in df.columns if c.startswith("wall_")]:
         assert (np.diff(df[c]) >= 0).all(), c

@@ -79,8 +79,10 @@ pub struct LocalStats {
     pub substeps: u64,
     pub pair_substeps: u64,
     pub grain_steps: u64,
-    /// Most grains sub-stepped in one long step.
+    /// Most grains sub-stepped in one long step, and since the start of the
+    /// last `Dem::run_quiet`.
     pub max_grains: u64,
+    pub call_max_grains: u64,
     /// Wall time of the selection and the substeps (s).
     pub wall_s: f64,
 }
@@ -458,6 +460,7 @@ impl Dem {
         st.pair_substeps += (m * ps.len()) as u64;
         st.grain_steps += ng as u64;
         st.max_grains = st.max_grains.max(ng as u64);
+        st.call_max_grains = st.call_max_grains.max(ng as u64);
         st.wall_s += t0.elapsed().as_secs_f64();
         Ok((disp2, work))
     }

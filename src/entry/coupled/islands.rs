@@ -516,6 +516,9 @@ impl Mechanics for IslandMotion {
     fn dem_step_s(&self) -> f64 {
         self.dem.as_ref().map_or(0.0, |d| d.last_step_s)
     }
+    fn dem_local_grains(&self) -> u32 {
+        self.dem.as_ref().map_or(0, |d| d.last_local_grains as u32)
+    }
     fn population(&self) -> Population {
         let ballistic = self.islands.iter().filter(|s| s.body.is_none()).count() as u32;
         let (clumps, clumped) = self.dem.as_ref().map_or((0, 0), |d| (d.clumps().len() as u32, d.clumped_grains() as u32));

@@ -44,6 +44,11 @@ pub trait Mechanics {
     fn dem_step_s(&self) -> f64 {
         0.0
     }
+    /// The most grains a long DEM step of the last step took in substeps
+    /// (`dem.local_step_max_grains`; `Dem::last_local_grains`), 0 without.
+    fn dem_local_grains(&self) -> u32 {
+        0
+    }
 }
 
 /// How a step moved the grains (the history's `dem_grains`, `rigid_clusters`
@@ -201,6 +206,9 @@ impl Mechanics for DemMotion {
     }
     fn dem_step_s(&self) -> f64 {
         self.dem.last_step_s
+    }
+    fn dem_local_grains(&self) -> u32 {
+        self.dem.last_local_grains as u32
     }
 }
 

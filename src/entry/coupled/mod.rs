@@ -341,6 +341,7 @@ fn record(
         dem_step_s: mech.dem_step_s(),
         dem_step_retries: state.counts.dem_step_retries as u32,
         dem_steps: state.counts.dem_steps as u32,
+        dem_local_grains: mech.dem_local_grains(),
         flow_solutions: state.counts.flow_solutions as u32,
         flow_rescalings: state.counts.rescalings as u32,
         flow_reuses: state.counts.flow_reuses as u32,
