@@ -13,7 +13,11 @@ damping as printed, draconid96's reading), for --time-s of flight, with:
            default since 2026-12-25's eighteenth session), 14;
 - fine:    every step 5e-9 s (the fixed step's own error);
 - win1, win05, win025: the default with the step chosen again every 1, 0.5
-           and 0.25 µs (dem.step_choice_window_s).
+           and 0.25 µs (dem.step_choice_window_s);
+- nolocal: the default without local stepping (dem.local_step_max_grains = 0,
+           the default before 2026-12-25's twentieth session);
+- local:   the default (local stepping of up to 2000 grains).
+The cases before `local` run without local stepping (as they were measured).
 For each it reports, against the fixed run: the largest porosity difference
 over the history, the end porosity, R_g, creep speed, bond counters, the rms
 non-rigid displacement between the two runs' separated grains (after the best
@@ -53,7 +57,13 @@ CASES = {
     "win1": ["dem.step_choice_window_s=1e-6"],
     "win05": ["dem.step_choice_window_s=5e-7"],
     "win025": ["dem.step_choice_window_s=2.5e-7"],
+    # the pairs a long step cannot resolve in substeps (dem.local_step_max_grains, twentieth session)
+    "nolocal": ["dem.local_step_max_grains=0"],
+    "local": [],
 }
+# (the cases measured before local stepping existed keep it off)
+for _n in list(CASES)[: list(CASES).index("nolocal")]:
+    CASES[_n] = ["dem.local_step_max_grains=0", *CASES[_n]]
 XYZ = ["x_m", "y_m", "z_m"]
 
 

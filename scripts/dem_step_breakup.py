@@ -101,7 +101,8 @@ SCHEMES = {
     "win05 (implicit, path, warm-started sweep, the step chosen per 0.5 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=5e-7"],
     "win025 (implicit, path, warm-started sweep, the step chosen per 0.25 µs)": ['coupling.mechanics="dem"', "dem.step_choice_window_s=2.5e-7"],
     # issue 16, 2026-12-25 (twentieth session): the pairs a long step cannot resolve, with their grains' other
-    # pairs, in substeps (dem.local_step_max_grains; the small aggregate has 396 grains)
+    # pairs, in substeps (dem.local_step_max_grains; the small aggregate has 396 grains; the default 2000
+    # takes in all of it, as local400); the schemes above it run without (as they were measured)
     "local40 (implicit, path, warm-started sweep, local stepping of at most 40 grains)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=40"],
     "local100 (implicit, path, warm-started sweep, local stepping of at most 100 grains)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=100"],
     "local400 (implicit, path, warm-started sweep, local stepping of every grain)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=400"],
@@ -112,6 +113,10 @@ SCHEMES = {
     "prwarm (partial-rigid, warm-started sweep, quiet step 2.5e-8 s)": ['coupling.mechanics="partial-rigid"'],
     "ballistic-only (partial-rigid, no clusters, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"', "coupling.partial_rigid_clusters=false"],
 }
+# the schemes measured before local stepping (2026-12-25's twentieth session) keep it off
+for _name in list(SCHEMES)[: [n.split(" ")[0] for n in SCHEMES].index("local40")]:
+    if not _name.startswith("default"):
+        SCHEMES[_name] = [*SCHEMES[_name], "dem.local_step_max_grains=0"]
 SHORT = {name.split(" ")[0]: name for name in SCHEMES}
 COLS = ["bonds_broken", "bonds_formed", "supercritical_collisions", "fragments", "largest_fragment_grains", "porosity",
         "radius_of_gyration_m"]

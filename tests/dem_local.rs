@@ -108,9 +108,9 @@ fn a_two_grain_impact_in_substeps_matches_the_papers_step() {
         println!(
             "{speed} m/s, offset {offset:e} m: v {v:?} against {vr:?} (paper) and {vf:?} (fixed 1e-8 s): {dv:.2e} ({dvf:.2e}); spin {w} against {wr}; {s:?}"
         );
-        assert!(dv < 0.04, "{speed} m/s: the grain's velocity {dv:.3e} from the paper's step's");
+        assert!(dv < 1e-3, "{speed} m/s: the grain's velocity {dv:.3e} from the paper's step's");
         if offset > 0.0 {
-            assert!((w / wr - 1.0).abs() < 0.01, "{speed} m/s: spin {w} against {wr}");
+            assert!((w / wr - 1.0).abs() < 1e-5, "{speed} m/s: spin {w} against {wr}");
         }
         assert_eq!(loc.counters.bonds, reference.counters.bonds);
         assert_eq!(loc.counters.supercritical_collisions, reference.counters.supercritical_collisions);
@@ -163,8 +163,8 @@ fn a_cluster_hit_at_1_m_s_keeps_its_momenta_and_takes_a_third_of_the_steps() {
 fn impacts_at_1_m_s_on_eight_aggregates_break_the_bonds_of_the_papers_step() {
     // eight aggregates of ~265 grains at rest, each hit at 1 m/s on its +x side,
     // 20 µs: bonds broken and formed, supercritical collisions against the
-    // paper's scheme at 1e-9 s (measured 2026-12-25: broken 169 against 175
-    // in all, case by case -0.75 ± 2.7; the default's 174)
+    // paper's scheme at 1e-9 s (measured 2026-12-25: broken 166 against 175
+    // in all, case by case -1.1 ± 2.2; without local stepping 174)
     let (mut sum_ref, mut sum_loc, mut sum_def) = (0i64, 0i64, 0i64);
     let mut cases = 0;
     for seed in 1..9u64 {

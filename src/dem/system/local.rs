@@ -36,7 +36,7 @@ use rayon::prelude::*;
 pub const LOCAL_COLLISION_SUBSTEPS: f64 = 20.0;
 
 /// The longest substep, as a fraction of `dem.time_step_s`.
-pub const LOCAL_SUBSTEP_FRACTION: f64 = 0.2;
+pub const LOCAL_SUBSTEP_FRACTION: f64 = 0.1;
 
 /// Most substeps per long step (more: the long step fails and is taken again
 /// shorter).
