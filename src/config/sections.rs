@@ -493,10 +493,11 @@ pub struct Dem {
     /// 0.5 µs"). 0: one choice per transient step (the behaviour before).
     pub step_choice_window_s: f64,
     /// Local (multirate) stepping: while a long step is taken (creep or quiet
-    /// step), the normal forces of the pairs it cannot resolve, with every other
-    /// pair of their grains, integrated over it in explicit substeps of at most
-    /// a quarter of `time_step_s` (docs/model.md, "The fast pairs' normal forces
-    /// in substeps"), when no more than this many grains need it; 0: off (a
+    /// step), the pairs it cannot resolve, with every other pair of their
+    /// grains, integrated over it in substeps of the paper's explicit scheme
+    /// (the whole contact law) of at most 0.1 × `time_step_s` (docs/model.md,
+    /// "The fast pairs' contacts in substeps"), when no more than this many
+    /// grains need it; 0: off (a
     /// collision anywhere holds the whole aggregate at the short step, the
     /// behaviour before). 2000 (since 2026-12-25's twentieth session):
     /// draconid96's DEM 0.6–1.5 ms into its break-up at 123 km takes 3.6 times

@@ -1,27 +1,29 @@
 //! Local (multirate) stepping (`dem.local_step_max_grains`, docs/model.md,
-//! "The fast pairs' normal forces in substeps"): while a long step of
-//! `Dem::run_quiet` is taken, the normal forces of the few pairs it cannot
-//! resolve, and of every pair of their grains, are integrated over it in
-//! substeps, the rest of the aggregate and every other force at the long step.
+//! "The fast pairs' contacts in substeps"): while a long step of
+//! `Dem::run_quiet` is taken, the few pairs it cannot resolve, and every other
+//! pair of their grains, are integrated over it in substeps of the paper's
+//! explicit scheme (the whole contact law, Eqs. 24–29), the rest of the
+//! aggregate and every other pair at the long step.
 //!
-//! The split is Strang's: each long step is the half kick of the other forces,
-//! the friction sweep (every pair's dampers, the sub-stepped pairs' normal
-//! dissipation left out), then the sub-stepped pairs' normal forces of Eq. 25
-//! (Hertz, adhesion and its dissipation A v_n √δ) moving their grains in
-//! velocity-Verlet substeps in place of the drift, then the other forces at the
-//! new positions and their half kick. The sub-stepped pairs' forces are
-//! left out of the long step's forces, so each pair's force acts once; every
-//! force acts on both grains of its pair, so momentum is kept to round-off.
+//! The split is Strang's: each long step is the half kick of the other pairs'
+//! forces, the implicit damper sweep over the other pairs (the sub-stepped
+//! ones are not in contact for it), the drift of the other grains, while the
+//! sub-stepped grains move in velocity-Verlet substeps under their pairs'
+//! contact law; then the other pairs' forces at the new positions and their
+//! half kick. The sub-stepped pairs' forces are left out of the long step's,
+//! so each pair's force acts once; every force acts on both grains of its
+//! pair, so momentum is kept to round-off.
 //!
 //! Which pairs: at each long step's start, those of the candidates whose
 //! approach the long step does not resolve (the quiet test, `Dem::quiet_limit`),
 //! with every other pair of their grains (a halo: the grain a collision
 //! accelerates pushes its neighbours through pairs already sub-stepped). The
-//! candidates are every pair at the first long step of a window and then the
-//! pairs of the grains sub-stepped in the step before. A pair joins or leaves
-//! at a step's start: its force moves between the long step's forces and the
-//! substeps', and its normal dissipation starts anew in the sweep when it
-//! leaves (`NormalState::at_rest`).
+//! candidates are every pair at the first long step of a window and after a
+//! rebuild of the lists, else the pairs of the grains sub-stepped in the step
+//! before. A pair joins or leaves at a step's start: its force moves between
+//! the long step's forces and the substeps'; joining, it takes the normal
+//! dissipation the sweep still owed it; leaving, its normal dissipation starts
+//! anew in the sweep (`NormalState::at_rest`).
 
 use super::{d2, steps_to_deepest_overlap, Dem};
 use crate::dem::contact::implicit::{normal_impulse_due, NormalState};
@@ -35,7 +37,9 @@ use rayon::prelude::*;
 /// substeps are explicit, so they resolve each collision finely.
 pub const LOCAL_COLLISION_SUBSTEPS: f64 = 20.0;
 
-/// The longest substep, as a fraction of `dem.time_step_s`.
+/// The longest substep, as a fraction of `dem.time_step_s`: 1e-9 s at the
+/// default, the paper's step (at 2e-9 s the breaking aggregate broke 5–8
+/// bonds fewer than the paper's scheme; docs/model.md).
 pub const LOCAL_SUBSTEP_FRACTION: f64 = 0.1;
 
 /// Most substeps per long step (more: the long step fails and is taken again
