@@ -9,6 +9,9 @@ use dustball::dem::contact::{equilibrium_overlap, reduced_radius};
 use dustball::dem::system::{Dem, Grains};
 use dustball::geometry::vec3::norm;
 
+mod common;
+use common::small_aggregate;
+
 const R: f64 = 25e-6;
 
 fn law() -> ContactLaw {
@@ -50,15 +53,6 @@ fn run(l: ContactLaw, g: Grains, dt: f64, flight_s: f64) -> Dem {
     let mut d = Dem::new(l, g, dt, 0.17);
     d.run_quiet((flight_s / dt).round() as u64).unwrap();
     d
-}
-
-fn small_aggregate(mass: f64, seed: u64) -> Grains {
-    let mut c = Config::default();
-    c.aggregate.mass_kg = mass;
-    c.aggregate.seed = seed;
-    c.aggregate.porosity_tolerance = 0.02;
-    let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
-    Grains::new(a.position, a.radius, 3000.0)
 }
 
 /// The small aggregate at rest, and one more grain 1 µm from its surface

@@ -10,6 +10,9 @@ use dustball::geometry::spheres::{components, contacts};
 use dustball::geometry::vec3::norm;
 use rand::{RngExt, SeedableRng};
 
+mod common;
+use common::small_aggregate;
+
 const R: f64 = 25e-6;
 
 /// The default law without local stepping (`dem.local_step_max_grains = 0`):
@@ -22,15 +25,6 @@ fn law() -> ContactLaw {
 fn eq_distance(ri: f64, rj: f64) -> f64 {
     let l = law();
     ri + rj - equilibrium_overlap(l.surface_energy, l.effective_modulus, reduced_radius(ri, rj))
-}
-
-fn small_aggregate(mass: f64, seed: u64) -> Grains {
-    let mut c = Config::default();
-    c.aggregate.mass_kg = mass;
-    c.aggregate.seed = seed;
-    c.aggregate.porosity_tolerance = 0.02;
-    let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
-    Grains::new(a.position, a.radius, 3000.0)
 }
 
 /// The default law with `n` damper sweeps per step (`dem.damper_sweeps`).

@@ -64,3 +64,15 @@ pub fn metadata(path: &Path) -> std::collections::HashMap<String, String> {
         .map(|kv| kv.iter().map(|p| (p.key.clone(), p.value.clone().unwrap_or_default())).collect())
         .unwrap_or_default()
 }
+
+/// An aggregate of the default material of `mass` (kg) built with `seed`
+/// (porosity within 0.02 of the default), as DEM grains of 3000 kg/m³
+/// (tests/dem_system.rs, tests/dem_local.rs).
+pub fn small_aggregate(mass: f64, seed: u64) -> dustball::dem::system::Grains {
+    let mut c = dustball::config::Config::default();
+    c.aggregate.mass_kg = mass;
+    c.aggregate.seed = seed;
+    c.aggregate.porosity_tolerance = 0.02;
+    let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
+    dustball::dem::system::Grains::new(a.position, a.radius, 3000.0)
+}

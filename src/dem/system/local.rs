@@ -53,8 +53,6 @@ pub(crate) struct Local {
     limit: Option<f64>,
     /// The gap test's window (s).
     window_s: f64,
-    /// Most grains sub-stepped at once (more: the long step fails).
-    max_grains: usize,
     /// The longest substep (s).
     max_substep_s: f64,
     /// The next update tests every pair (the window's first step), or takes
@@ -162,7 +160,6 @@ impl Dem {
         let n = self.grains.len();
         self.local.limit = Some(limit);
         self.local.window_s = window_s;
-        self.local.max_grains = self.law.local_step_max_grains;
         self.local.max_substep_s = LOCAL_SUBSTEP_FRACTION * base_s;
         self.local.full_test = first.is_none();
         self.local.first = first;
@@ -259,7 +256,7 @@ impl Dem {
         let Some((pairs, grains)) = selection else {
             return Err(Error::Numerical(format!(
                 "DEM step {} (t = {} s): the local stepping would need more than dem.local_step_max_grains = {} grains",
-                self.counters.steps, self.time_s, self.local.max_grains
+                self.counters.steps, self.time_s, self.law.local_step_max_grains
             )));
         };
         if pairs != self.local.pairs {
