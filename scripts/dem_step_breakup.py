@@ -106,6 +106,13 @@ SCHEMES = {
     "local40 (implicit, path, warm-started sweep, local stepping of at most 40 grains)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=40"],
     "local100 (implicit, path, warm-started sweep, local stepping of at most 100 grains)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=100"],
     "local400 (implicit, path, warm-started sweep, local stepping of every grain)": ['coupling.mechanics="dem"', "dem.local_step_max_grains=400"],
+    # issue 16, 2026-12-25 (twenty-first session): with the fast pairs in substeps the long step is held by the
+    # bonded contact's stability, not the collision test: longer creep steps (the 0.5 µs windows round them:
+    # 16 -> 4 steps of 1.25e-7 s, 20 -> 3 of 1.67e-7 s, 25 -> 2 of 2.5e-7 s; 20 with 1 µs windows -> 5 of 2e-7 s)
+    "lc16 (local stepping, creep step 1.25e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=16"],
+    "lc20 (local stepping, creep step 1.67e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=20"],
+    "lc20w1 (local stepping, creep step 2e-7 s, 1 µs windows)": ['coupling.mechanics="dem"', "dem.creep_step_factor=20", "dem.step_choice_window_s=1e-6"],
+    "lc25 (local stepping, creep step 2.5e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=25"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters

@@ -241,3 +241,48 @@ fn a_fast_grain_that_enters_the_lists_mid_window_is_still_resolved() {
     let (a, b) = (loc.grains.velocity[0][0], fixed.grains.velocity[0][0]);
     assert!((a - b).abs() < 0.03 * b.abs() + 1e-4, "{a} against {b} m/s");
 }
+
+#[test]
+fn several_impacts_apart_are_sub_stepped_in_parallel_to_the_bits_of_one_thread() {
+    // four aggregates 1 mm apart, each hit at 1 m/s: four sets of grains in
+    // substeps, integrated each on its own (in parallel on two threads)
+    let one = hit_cluster(1.0);
+    let (mut x, mut r) = (Vec::new(), Vec::new());
+    let mut v = Vec::new();
+    for k in 0..4 {
+        for i in 0..one.len() {
+            x.push([one.position[i][0], one.position[i][1] + 1e-3 * k as f64, one.position[i][2]]);
+            r.push(one.radius[i]);
+            v.push(one.velocity[i]);
+        }
+    }
+    let mut g = Grains::new(x, r, 3000.0);
+    g.velocity = v;
+    let n = g.len();
+    let mut par = Dem::new(local(n / 2), g.clone(), 1e-8, 0.17);
+    let mut ser = Dem::new(local(n / 2), g, 1e-8, 0.17);
+    ser.set_parallel(false);
+    par.run_quiet(1000).unwrap();
+    ser.run_quiet(1000).unwrap();
+    let s = par.local_stats();
+    println!("{s:?}");
+    assert!(s.parallel_long_steps > 0 && s.components >= 4 * s.parallel_long_steps, "{s:?}");
+    assert_eq!(ser.local_stats().parallel_long_steps, 0);
+    assert_eq!(par.grains.position, ser.grains.position);
+    assert_eq!(par.grains.velocity, ser.grains.velocity);
+    assert_eq!(par.grains.angular_velocity, ser.grains.angular_velocity);
+    assert_eq!(par.counters, ser.counters);
+    // and each impact as the one alone, but for the substep (the fastest pair
+    // of all sets sets it) and the sets chosen (the test sees every grain)
+    let alone = run(local(n / 2), hit_cluster(1.0), 1e-8, 1e-5);
+    let m = alone.grains.len();
+    let mut worst = 0.0f64;
+    for k in 0..4 {
+        for i in 0..m {
+            let (a, b) = (par.grains.position[k * m + i], alone.grains.position[i]);
+            worst = worst.max((a[0] - b[0]).abs().max((a[1] - 1e-3 * k as f64 - b[1]).abs()).max((a[2] - b[2]).abs()));
+        }
+    }
+    println!("farthest grain from the impact alone: {worst:e} m");
+    assert!(worst < 1e-9, "{worst:e} m");
+}

@@ -232,11 +232,11 @@ impl Config {
         if !(1.0..=4.0).contains(&d.quiet_step_factor) {
             return Err(Error::value("dem.quiet_step_factor", num(d.quiet_step_factor), "must be a number from 1 to 4 (1: a fixed step)"));
         }
-        if !(d.creep_step_factor == 1.0 || (d.quiet_step_factor..=16.0).contains(&d.creep_step_factor)) {
+        if !(d.creep_step_factor == 1.0 || (d.quiet_step_factor..=32.0).contains(&d.creep_step_factor)) {
             return Err(Error::value(
                 "dem.creep_step_factor",
                 num(d.creep_step_factor),
-                &format!("must be 1 (no creep step) or a number from dem.quiet_step_factor ({}) to 16", d.quiet_step_factor),
+                &format!("must be 1 (no creep step) or a number from dem.quiet_step_factor ({}) to 32", d.quiet_step_factor),
             ));
         }
         non_negative("dem.step_choice_window_s", d.step_choice_window_s)?;

@@ -46,6 +46,79 @@ pub const LOCAL_SUBSTEP_FRACTION: f64 = 0.1;
 /// shorter).
 pub const LOCAL_MAX_SUBSTEPS: usize = 4096;
 
+/// Pair-substeps of a long step (sub-stepped pairs × substeps) from which its
+/// sets of sub-stepped grains are integrated in parallel (below, the threads'
+/// start costs more than they save; the result is the same bits either way).
+pub const LOCAL_PARALLEL_PAIR_SUBSTEPS: usize = 10_000;
+
+/// A sub-stepped pair: its index in the pair list and its grains' slots.
+struct SubPair {
+    k: usize,
+    a: usize,
+    b: usize,
+    r_sum: f64,
+}
+
+/// A set of sub-stepped grains joined by sub-stepped pairs: its slots
+/// (ascending) and its pairs in the order of the sub-stepped pairs, with the
+/// grains' places in `slots` for `a` and `b`.
+struct Component {
+    slots: Vec<usize>,
+    pairs: Vec<SubPair>,
+}
+
+/// A component after its substeps.
+struct Integrated {
+    x: Vec<V3>,
+    v: Vec<V3>,
+    w: Vec<V3>,
+    in_contact: Vec<bool>,
+    /// Contacts made below and above the sticking speed, and broken.
+    events: [u64; 3],
+    /// The least resolved new contact: its steps to the deepest overlap, its
+    /// grains and its approach speed.
+    unresolved: Option<(f64, usize, usize, f64)>,
+}
+
+/// The components of `n` slots joined by the pairs `ps` (union–find), the
+/// largest first (ties by their first slot), each with its pairs in their
+/// order in `ps`.
+fn components(n: usize, ps: &[SubPair]) -> Vec<Component> {
+    fn root(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    let mut parent: Vec<usize> = (0..n).collect();
+    for p in ps {
+        let (ra, rb) = (root(&mut parent, p.a), root(&mut parent, p.b));
+        if ra != rb {
+            parent[ra.max(rb)] = ra.min(rb);
+        }
+    }
+    // per slot: its component, numbered by first slot; its place in it
+    let (mut comp, mut place) = (vec![usize::MAX; n], vec![0usize; n]);
+    let mut out: Vec<Component> = Vec::new();
+    for s in 0..n {
+        let r = root(&mut parent, s);
+        if comp[r] == usize::MAX {
+            comp[r] = out.len();
+            out.push(Component { slots: Vec::new(), pairs: Vec::new() });
+        }
+        let c = comp[r];
+        comp[s] = c;
+        place[s] = out[c].slots.len();
+        out[c].slots.push(s);
+    }
+    for p in ps {
+        out[comp[p.a]].pairs.push(SubPair { k: p.k, a: place[p.a], b: place[p.b], r_sum: p.r_sum });
+    }
+    out.sort_by_key(|c| (std::cmp::Reverse(c.slots.len()), c.slots[0]));
+    out
+}
+
 /// The local stepping's state within one `Dem::run` of `Dem::run_quiet`.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Local {
@@ -85,6 +158,13 @@ pub struct LocalStats {
     /// last `Dem::run_quiet`.
     pub max_grains: u64,
     pub call_max_grains: u64,
+    /// The sets of sub-stepped grains joined by sub-stepped pairs, summed over
+    /// the long steps (each set is integrated on its own), and the most grains
+    /// in one.
+    pub components: u64,
+    pub max_component_grains: u64,
+    /// Long steps whose sets were integrated in parallel.
+    pub parallel_long_steps: u64,
     /// Wall time of the selection and the substeps (s).
     pub wall_s: f64,
 }
@@ -323,20 +403,14 @@ impl Dem {
         let mut w: Vec<V3> = grains.iter().map(|&i| gr.angular_velocity[i as usize]).collect();
         let im: Vec<f64> = grains.iter().map(|&i| gr.inv_mass[i as usize]).collect();
         let ii: Vec<f64> = grains.iter().map(|&i| gr.inv_inertia[i as usize]).collect();
-        // the pairs by their grains' slots, with their constants
-        struct P {
-            k: usize,
-            a: usize,
-            b: usize,
-            r_sum: f64,
-        }
-        let ps: Vec<P> = self
+        // the pairs by their grains' slots
+        let ps: Vec<SubPair> = self
             .local
             .pairs
             .iter()
             .map(|&k| {
                 let p = &self.pairs[k as usize];
-                P { k: k as usize, a: slot[p.i as usize] as usize, b: slot[p.j as usize] as usize, r_sum: p.r_sum }
+                SubPair { k: k as usize, a: slot[p.i as usize] as usize, b: slot[p.j as usize] as usize, r_sum: p.r_sum }
             })
             .collect();
         // the substep: fine enough for every pair's approach now (three times it)
@@ -361,64 +435,108 @@ impl Dem {
         let m = m as usize;
         let h = dt / m as f64;
         let v_stick = self.sticking_speed_m_s;
-        let pairs = &mut self.pairs;
+        // the sub-stepped grains fall apart into sets joined by no sub-stepped
+        // pair (each collision with its halo): each set is integrated on its own,
+        // in parallel, with the same substep (so each grain's forces sum the same
+        // pairs in the same order as one loop over all of them: the same bits)
+        let comps = components(ng, &ps);
+        if self.parallel && comps.len() > 1 && ps.len() * m >= LOCAL_PARALLEL_PAIR_SUBSTEPS {
+            self.local.stats.parallel_long_steps += 1;
+        }
         let consts = &self.consts;
-        // forces on the slots at x with the approach speeds of v; contacts made and broken
-        let mut force = vec![[0.0f64; 3]; ng];
-        let mut torque = vec![[0.0f64; 3]; ng];
+        let pairs = &self.pairs;
+        let work = |c: &Component| -> Integrated {
+            let n = c.slots.len();
+            let mut x: Vec<V3> = c.slots.iter().map(|&s| x[s]).collect();
+            let mut v: Vec<V3> = c.slots.iter().map(|&s| v[s]).collect();
+            let mut w: Vec<V3> = c.slots.iter().map(|&s| w[s]).collect();
+            let im: Vec<f64> = c.slots.iter().map(|&s| im[s]).collect();
+            let ii: Vec<f64> = c.slots.iter().map(|&s| ii[s]).collect();
+            let mut in_contact: Vec<bool> = c.pairs.iter().map(|p| pairs[p.k].in_contact).collect();
+            let mut force = vec![[0.0f64; 3]; n];
+            let mut torque = vec![[0.0f64; 3]; n];
+            let mut events = [0u64; 3];
+            let mut unresolved: Option<(f64, usize, usize, f64)> = None;
+            // forces on the slots at x with the approach speeds of v; contacts made and broken
+            let mut forces = |x: &[V3], v: &[V3], w: &[V3], force: &mut [V3], torque: &mut [V3], count: bool| {
+                force.iter_mut().for_each(|f| *f = [0.0; 3]);
+                torque.iter_mut().for_each(|t| *t = [0.0; 3]);
+                for (p, on) in c.pairs.iter().zip(in_contact.iter_mut()) {
+                    let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
+                    let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
+                    let touching = dd < p.r_sum * p.r_sum && dd != 0.0;
+                    if !touching {
+                        if count && *on {
+                            *on = false;
+                            events[2] += 1;
+                        }
+                        continue;
+                    }
+                    let d = dd.sqrt();
+                    let vn = (0..3).map(|c| (v[p.a][c] - v[p.b][c]) * d_vec[c]).sum::<f64>() / d;
+                    if count && !*on {
+                        *on = true;
+                        events[if vn < v_stick { 0 } else { 1 }] += 1;
+                        let res = if vn > 0.0 {
+                            steps_to_deepest_overlap(vn, im[p.a] + im[p.b], consts[p.k].k_hertz(law), h)
+                        } else {
+                            f64::INFINITY
+                        };
+                        if res < super::MIN_COLLISION_STEPS && unresolved.is_none_or(|u| res < u.0) {
+                            unresolved = Some((res, grains[c.slots[p.a]] as usize, grains[c.slots[p.b]] as usize, vn));
+                        }
+                    }
+                    // the whole contact law, explicit (Eqs. 24–29)
+                    let v_rel = [0, 1, 2].map(|c| v[p.a][c] - v[p.b][c]);
+                    let r = contact_with(law, &consts[p.k], d_vec, d, p.r_sum - d, v_rel, w[p.a], w[p.b]);
+                    for c in 0..3 {
+                        force[p.a][c] += r.force_i[c];
+                        force[p.b][c] -= r.force_i[c];
+                        torque[p.a][c] += r.torque_i[c];
+                        torque[p.b][c] += r.torque_j[c];
+                    }
+                }
+            };
+            forces(&x, &v, &w, &mut force, &mut torque, false);
+            for _ in 0..m {
+                for s in 0..n {
+                    for c in 0..3 {
+                        v[s][c] += 0.5 * h * force[s][c] * im[s];
+                        w[s][c] += 0.5 * h * torque[s][c] * ii[s];
+                        x[s][c] += h * v[s][c];
+                    }
+                }
+                forces(&x, &v, &w, &mut force, &mut torque, true);
+                for s in 0..n {
+                    for c in 0..3 {
+                        v[s][c] += 0.5 * h * force[s][c] * im[s];
+                        w[s][c] += 0.5 * h * torque[s][c] * ii[s];
+                    }
+                }
+            }
+            Integrated { x, v, w, in_contact, events, unresolved }
+        };
+        // (the largest sets first, so that two threads share the work evenly)
+        let done: Vec<Integrated> = if self.parallel && comps.len() > 1 && ps.len() * m >= LOCAL_PARALLEL_PAIR_SUBSTEPS {
+            comps.par_iter().with_max_len(1).map(work).collect()
+        } else {
+            comps.iter().map(work).collect()
+        };
         let mut events = [0u64; 3];
         let mut unresolved: Option<(f64, usize, usize, f64)> = None;
-        let mut forces = |x: &[V3], v: &[V3], w: &[V3], force: &mut [V3], torque: &mut [V3], count: bool| {
-            force.iter_mut().for_each(|f| *f = [0.0; 3]);
-            torque.iter_mut().for_each(|t| *t = [0.0; 3]);
-            for p in &ps {
-                let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
-                let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
-                let touching = dd < p.r_sum * p.r_sum && dd != 0.0;
-                let e = &mut pairs[p.k];
-                if !touching {
-                    if count && e.in_contact {
-                        e.in_contact = false;
-                        events[2] += 1;
-                    }
-                    continue;
-                }
-                let d = dd.sqrt();
-                let vn = (0..3).map(|c| (v[p.a][c] - v[p.b][c]) * d_vec[c]).sum::<f64>() / d;
-                if count && !e.in_contact {
-                    e.in_contact = true;
-                    events[if vn < v_stick { 0 } else { 1 }] += 1;
-                    let res =
-                        if vn > 0.0 { steps_to_deepest_overlap(vn, im[p.a] + im[p.b], consts[p.k].k_hertz(law), h) } else { f64::INFINITY };
-                    if res < super::MIN_COLLISION_STEPS && unresolved.is_none_or(|u| res < u.0) {
-                        unresolved = Some((res, grains[p.a] as usize, grains[p.b] as usize, vn));
-                    }
-                }
-                // the whole contact law, explicit (Eqs. 24–29)
-                let v_rel = [0, 1, 2].map(|c| v[p.a][c] - v[p.b][c]);
-                let r = contact_with(law, &consts[p.k], d_vec, d, p.r_sum - d, v_rel, w[p.a], w[p.b]);
-                for c in 0..3 {
-                    force[p.a][c] += r.force_i[c];
-                    force[p.b][c] -= r.force_i[c];
-                    torque[p.a][c] += r.torque_i[c];
-                    torque[p.b][c] += r.torque_j[c];
-                }
+        for (c, r) in comps.iter().zip(done) {
+            for (l, &s) in c.slots.iter().enumerate() {
+                (x[s], v[s], w[s]) = (r.x[l], r.v[l], r.w[l]);
             }
-        };
-        forces(&x, &v, &w, &mut force, &mut torque, false);
-        for _ in 0..m {
-            for s in 0..ng {
-                for c in 0..3 {
-                    v[s][c] += 0.5 * h * force[s][c] * im[s];
-                    w[s][c] += 0.5 * h * torque[s][c] * ii[s];
-                    x[s][c] += h * v[s][c];
-                }
+            for (p, on) in c.pairs.iter().zip(r.in_contact) {
+                self.pairs[p.k].in_contact = on;
             }
-            forces(&x, &v, &w, &mut force, &mut torque, true);
-            for s in 0..ng {
-                for c in 0..3 {
-                    v[s][c] += 0.5 * h * force[s][c] * im[s];
-                    w[s][c] += 0.5 * h * torque[s][c] * ii[s];
+            for (e, n) in events.iter_mut().zip(r.events) {
+                *e += n;
+            }
+            if let Some(u) = r.unresolved {
+                if unresolved.is_none_or(|best| u.0 < best.0) {
+                    unresolved = Some(u);
                 }
             }
         }
@@ -461,6 +579,8 @@ impl Dem {
         st.pair_substeps += (m * ps.len()) as u64;
         st.grain_steps += ng as u64;
         st.max_grains = st.max_grains.max(ng as u64);
+        st.components += comps.len() as u64;
+        st.max_component_grains = st.max_component_grains.max(comps[0].slots.len() as u64);
         st.call_max_grains = st.call_max_grains.max(ng as u64);
         st.wall_s += t0.elapsed().as_secs_f64();
         Ok((disp2, work))
@@ -502,5 +622,34 @@ impl Dem {
     /// The sub-stepped pairs as grain pairs (for `local_remap`).
     pub(crate) fn local_pair_grains(&self) -> Vec<(u32, u32)> {
         self.local.pairs.iter().map(|&k| (self.pairs[k as usize].i, self.pairs[k as usize].j)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(a: usize, b: usize) -> SubPair {
+        SubPair { k: 10 * a + b, a, b, r_sum: 1.0 }
+    }
+
+    #[test]
+    fn components_split_the_slots_by_their_pairs_largest_first() {
+        // slots 0-1-4 (a chain), 2-3, 5 alone, 6-7-8 joined late (8-6 after 7-8)
+        let ps = [pair(0, 1), pair(2, 3), pair(1, 4), pair(7, 8), pair(8, 6)];
+        let c = components(9, &ps);
+        let slots: Vec<Vec<usize>> = c.iter().map(|c| c.slots.clone()).collect();
+        assert_eq!(slots, vec![vec![0, 1, 4], vec![6, 7, 8], vec![2, 3], vec![5]]);
+        // each component's pairs in their order, by the slots' places in it
+        let pairs = |i: usize| c[i].pairs.iter().map(|p| (p.k, p.a, p.b)).collect::<Vec<_>>();
+        assert_eq!(pairs(0), vec![(1, 0, 1), (14, 1, 2)]);
+        assert_eq!(pairs(1), vec![(78, 1, 2), (86, 2, 0)]);
+        assert_eq!(pairs(2), vec![(23, 0, 1)]);
+        assert!(c[3].pairs.is_empty());
+        // every slot once, every pair once
+        let mut all: Vec<usize> = slots.concat();
+        all.sort();
+        assert_eq!(all, (0..9).collect::<Vec<_>>());
+        assert_eq!(c.iter().map(|c| c.pairs.len()).sum::<usize>(), ps.len());
     }
 }
