@@ -460,7 +460,7 @@ pub struct Dem {
     /// reference's 158.9 ± 8.3 (5: −1.4 ± 2.4); the bonded contact's
     /// period (~1.1 µs) takes 11 such steps (docs/validation.md and
     /// docs/benchmarks.md, "The creep step at 1e-7 s"). 1 (no creep step), or
-    /// from `quiet_step_factor` to 16.
+    /// from `quiet_step_factor` to 32.
     pub creep_step_factor: f64,
     /// Whether the test of `quiet_step_factor` and `creep_step_factor` leaves
     /// out a pair apart that cannot close its gap within the transient step
