@@ -212,20 +212,26 @@ fn with_nothing_fast_or_too_many_grains_fast_the_local_stepping_changes_no_bit()
     assert_eq!((a.grains.position.clone(), a.grains.velocity.clone()), (b.grains.position.clone(), b.grains.velocity.clone()));
 }
 
-#[test]
-fn the_local_stepping_gives_the_same_bits_on_one_thread_and_two() {
-    let g = hit_cluster(1.0);
+/// `g` over 1,000 base steps with at most half its grains in substeps, on the
+/// threads and on one: the two runs, asserted equal to the bit.
+fn parallel_and_serial(g: Grains) -> (Dem, Dem) {
     let n = g.len();
     let mut par = Dem::new(local(n / 2), g.clone(), 1e-8, 0.17);
     let mut ser = Dem::new(local(n / 2), g, 1e-8, 0.17);
     ser.set_parallel(false);
     par.run_quiet(1000).unwrap();
     ser.run_quiet(1000).unwrap();
-    assert!(par.local_stats().long_steps > 0);
     assert_eq!(par.grains.position, ser.grains.position);
     assert_eq!(par.grains.velocity, ser.grains.velocity);
     assert_eq!(par.grains.angular_velocity, ser.grains.angular_velocity);
     assert_eq!(par.counters, ser.counters);
+    (par, ser)
+}
+
+#[test]
+fn the_local_stepping_gives_the_same_bits_on_one_thread_and_two() {
+    let (par, _) = parallel_and_serial(hit_cluster(1.0));
+    assert!(par.local_stats().long_steps > 0);
 }
 
 #[test]
@@ -259,19 +265,11 @@ fn several_impacts_apart_are_sub_stepped_in_parallel_to_the_bits_of_one_thread()
     let mut g = Grains::new(x, r, 3000.0);
     g.velocity = v;
     let n = g.len();
-    let mut par = Dem::new(local(n / 2), g.clone(), 1e-8, 0.17);
-    let mut ser = Dem::new(local(n / 2), g, 1e-8, 0.17);
-    ser.set_parallel(false);
-    par.run_quiet(1000).unwrap();
-    ser.run_quiet(1000).unwrap();
+    let (par, ser) = parallel_and_serial(g);
     let s = par.local_stats();
     println!("{s:?}");
     assert!(s.parallel_long_steps > 0 && s.components >= 4 * s.parallel_long_steps, "{s:?}");
     assert_eq!(ser.local_stats().parallel_long_steps, 0);
-    assert_eq!(par.grains.position, ser.grains.position);
-    assert_eq!(par.grains.velocity, ser.grains.velocity);
-    assert_eq!(par.grains.angular_velocity, ser.grains.angular_velocity);
-    assert_eq!(par.counters, ser.counters);
     // and each impact as the one alone, but for the substep (the fastest pair
     // of all sets sets it) and the sets chosen (the test sees every grain)
     let alone = run(local(n / 2), hit_cluster(1.0), 1e-8, 1e-5);
