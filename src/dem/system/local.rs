@@ -24,6 +24,11 @@
 //! the long step's forces and the substeps'; joining, it takes the normal
 //! dissipation the sweep still owed it; leaving, its normal dissipation starts
 //! anew in the sweep (`NormalState::at_rest`).
+//!
+//! The sub-stepped grains fall apart into sets joined by no sub-stepped pair
+//! (each collision with its halo); each set is integrated on its own, the sets
+//! in parallel, at the one substep of the fastest pair of all, so the result is
+//! the serial loop's to the bit on any number of threads.
 
 use super::{d2, steps_to_deepest_overlap, Dem};
 use crate::dem::contact::implicit::{normal_impulse_due, NormalState};
