@@ -113,6 +113,11 @@ SCHEMES = {
     "lc20 (local stepping, creep step 1.67e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=20"],
     "lc20w1 (local stepping, creep step 2e-7 s, 1 µs windows)": ['coupling.mechanics="dem"', "dem.creep_step_factor=20", "dem.step_choice_window_s=1e-6"],
     "lc25 (local stepping, creep step 2.5e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=25"],
+    # issue 16, 2026-12-25 (twenty-second session): the substeps' dampers implicit (backward Euler per pair
+    # in a sweep over the set's pairs), the substeps up to dem.local_implicit_substep_s instead of 1e-9 s
+    "lis5 (local stepping, implicit dampers in substeps of 5e-9 s)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="implicit"'],
+    "lis25 (local stepping, implicit dampers in substeps of 2.5e-9 s)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="implicit"', "dem.local_implicit_substep_s=2.5e-9"],
+    "lis10 (local stepping, implicit dampers in substeps of 1e-8 s)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="implicit"', "dem.local_implicit_substep_s=1e-8"],
     # issue 19: settled, isolated fragments as rigid bodies, lone grains ballistic
     "partial-rigid (implicit, path, 1e-8 s)": [*COLD, 'coupling.mechanics="partial-rigid"'],
     # only its lone grains leave the DEM (exact): no rigid clusters

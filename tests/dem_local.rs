@@ -24,9 +24,11 @@ fn no_local() -> ContactLaw {
     ContactLaw { local_step_max_grains: 0, ..law() }
 }
 
-/// The default law with local stepping of at most `n` grains.
+/// The default law with local stepping of at most `n` grains, in explicit
+/// substeps (the paper's scheme at 1e-9 s: the default before 2026-12-25's
+/// twenty-second session).
 fn local(n: usize) -> ContactLaw {
-    ContactLaw { local_step_max_grains: n, ..law() }
+    ContactLaw { local_step_max_grains: n, local_substep_friction: dustball::config::FrictionIntegration::Explicit, ..law() }
 }
 
 /// The paper's scheme: explicit friction at 1e-9 s (run with that step).
@@ -80,6 +82,7 @@ fn aimed(g: Grains, speed: f64) -> Grains {
 #[test]
 fn the_default_takes_up_to_2000_grains_in_substeps() {
     assert_eq!(law().local_step_max_grains, 2000, "the default of dem.local_step_max_grains");
+    assert_eq!(law().local_substep_friction, dustball::config::FrictionIntegration::Implicit, "the default of dem.local_substep_friction");
 }
 
 #[test]
@@ -215,9 +218,14 @@ fn with_nothing_fast_or_too_many_grains_fast_the_local_stepping_changes_no_bit()
 /// `g` over 1,000 base steps with at most half its grains in substeps, on the
 /// threads and on one: the two runs, asserted equal to the bit.
 fn parallel_and_serial(g: Grains) -> (Dem, Dem) {
+    parallel_and_serial_with(local, g)
+}
+
+/// [`parallel_and_serial`] with the law `l(max grains)`.
+fn parallel_and_serial_with(l: fn(usize) -> ContactLaw, g: Grains) -> (Dem, Dem) {
     let n = g.len();
-    let mut par = Dem::new(local(n / 2), g.clone(), 1e-8, 0.17);
-    let mut ser = Dem::new(local(n / 2), g, 1e-8, 0.17);
+    let mut par = Dem::new(l(n / 2), g.clone(), 1e-8, 0.17);
+    let mut ser = Dem::new(l(n / 2), g, 1e-8, 0.17);
     ser.set_parallel(false);
     par.run_quiet(1000).unwrap();
     ser.run_quiet(1000).unwrap();
@@ -283,4 +291,103 @@ fn several_impacts_apart_are_sub_stepped_in_parallel_to_the_bits_of_one_thread()
     }
     println!("farthest grain from the impact alone: {worst:e} m");
     assert!(worst < 1e-9, "{worst:e} m");
+}
+
+/// The default law with local stepping of at most `n` grains: implicit
+/// dampers in the substeps (`dem.local_substep_friction = "implicit"`, the
+/// default substep `dem.local_implicit_substep_s`).
+fn implicit_local(n: usize) -> ContactLaw {
+    ContactLaw { local_step_max_grains: n, ..law() }
+}
+
+#[test]
+fn implicit_substeps_take_two_grain_impacts_near_the_papers_step_in_fewer_substeps() {
+    // as the explicit substeps' test above, and 5 cm/s (sticks) and 0.1 m/s off
+    // centre: the bonds and supercritical collisions of the paper's scheme; the
+    // rebound within the normal dissipation's first-order error at the substep
+    // (measured 2026-12-25 at 5e-9 s: 3.0 %, 1.7 %, 1.0 % at 0.3, 1, 3 m/s head-on,
+    // the overdamped rebound's ~2 % of the implicit scheme of 2026-12-15 at 5e-9 s)
+    let l = implicit_local(10);
+    assert_eq!(l.local_implicit_substep_s, 5e-9, "the default of dem.local_implicit_substep_s");
+    for (speed, offset) in [(0.3, 0.0), (1.0, 0.0), (3.0, 0.0), (1.0, 20e-6), (3.0, 30e-6), (0.05, 0.0), (0.1, 10e-6)] {
+        let g = pair(1e-6, speed, offset);
+        let reference = run(paper(), g.clone(), 1e-9, 2e-5);
+        let explicit = run(local(10), g.clone(), 1e-8, 2e-5);
+        let im = run(l, g, 1e-8, 2e-5);
+        let (v, vr) = (im.grains.velocity[0], reference.grains.velocity[0]);
+        let dv = norm([v[0] - vr[0], v[1] - vr[1], v[2] - vr[2]]) / norm(vr).max(1e-300);
+        let (w, wr) = (im.grains.angular_velocity[0][2], reference.grains.angular_velocity[0][2]);
+        let (s, se) = (im.local_stats(), explicit.local_stats());
+        println!(
+            "{speed} m/s, offset {offset:e} m: velocity {dv:.2e} from the paper's, spin {w} against {wr}; substeps {} against {}",
+            s.substeps, se.substeps
+        );
+        assert!(s.long_steps > 0 && s.max_grains == 2, "{speed} m/s: {s:?}");
+        assert_eq!(im.counters.steps, 200, "{speed} m/s: every step at 1e-7 s");
+        assert!(dv < 0.04, "{speed} m/s: the grain's velocity {dv:.3e} from the paper's step's");
+        if wr != 0.0 {
+            assert!((w / wr - 1.0).abs() < 2e-5, "{speed} m/s: spin {w} against {wr}");
+        }
+        assert_eq!(im.counters.bonds, reference.counters.bonds, "{speed} m/s");
+        assert_eq!(im.counters.supercritical_collisions, reference.counters.supercritical_collisions, "{speed} m/s");
+        assert!(2 * s.substeps <= se.substeps, "{speed} m/s: {} substeps against {}", s.substeps, se.substeps);
+    }
+}
+
+#[test]
+fn implicit_substeps_keep_a_hit_clusters_momenta_and_give_the_same_bits_on_one_thread_and_two() {
+    let g = hit_cluster(1.0);
+    let n = g.len();
+    let (p0, l0) = (g.momentum(), g.angular_momentum());
+    let scale_p = g.mass[n - 1] * 1.0;
+    let scale_l = scale_p * 3e-4;
+    let im = run(implicit_local(n / 2), g.clone(), 1e-8, 2e-5);
+    let s = im.local_stats();
+    assert!(s.long_steps > 0 && (s.max_grains as usize) < n / 2, "{s:?}");
+    let (p1, l1) = (im.grains.momentum(), im.grains.angular_momentum());
+    for k in 0..3 {
+        assert!((p1[k] - p0[k]).abs() < 1e-12 * scale_p, "momentum {k}: {} -> {}", p0[k], p1[k]);
+        assert!((l1[k] - l0[k]).abs() < 1e-9 * scale_l, "angular momentum {k}: {} -> {}", l0[k], l1[k]);
+    }
+    let ke0 = 0.5 * im.grains.mass[n - 1] * 1.0;
+    assert!(im.grains.kinetic_energy() < ke0, "kinetic energy {} from {ke0}", im.grains.kinetic_energy());
+    let (par, _) = parallel_and_serial_with(implicit_local, g);
+    assert!(par.local_stats().long_steps > 0);
+}
+
+#[test]
+fn implicit_substeps_on_eight_aggregates_hit_at_1_m_s_break_the_bonds_of_the_papers_step() {
+    // the explicit substeps' test above with implicit dampers in the substeps
+    // (measured 2026-12-25: 164 bonds broken in all against the paper's 175 and
+    // the explicit substeps' 166, seed by seed -1 to -5 or equal; 4.6 times
+    // fewer substeps)
+    let (mut sum_ref, mut sum_im, mut sum_ex) = (0i64, 0i64, 0i64);
+    for seed in 1..9u64 {
+        let mut c = Config::default();
+        c.aggregate.mass_kg = 1e-7;
+        c.aggregate.seed = seed;
+        c.aggregate.porosity_tolerance = 0.02;
+        let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
+        let g = aimed(Grains::new(a.position, a.radius, 3000.0), 1.0);
+        let n = g.len();
+        let reference = run(paper(), g.clone(), 1e-9, 2e-5);
+        let explicit = run(local(n / 2), g.clone(), 1e-8, 2e-5);
+        let im = run(implicit_local(n / 2), g, 1e-8, 2e-5);
+        let c = |d: &Dem| (d.counters.bonds_formed as i64, d.counters.bonds_broken as i64, d.counters.supercritical_collisions);
+        println!(
+            "aggregate {seed}, {n} grains: paper {:?}, implicit substeps {:?} ({} substeps), explicit substeps {:?} ({})",
+            c(&reference),
+            c(&im),
+            im.local_stats().substeps,
+            c(&explicit),
+            explicit.local_stats().substeps
+        );
+        assert_eq!(c(&im).2, c(&reference).2, "aggregate {seed}: supercritical collisions");
+        assert!((c(&im).1 - c(&reference).1).abs() <= 6, "aggregate {seed}: bonds broken");
+        assert!((c(&im).0 - c(&reference).0).abs() <= 4, "aggregate {seed}: bonds formed");
+        assert!(3 * im.local_stats().substeps <= explicit.local_stats().substeps, "aggregate {seed}: substeps");
+        (sum_ref, sum_im, sum_ex) = (sum_ref + c(&reference).1, sum_im + c(&im).1, sum_ex + c(&explicit).1);
+    }
+    println!("bonds broken in all: paper {sum_ref}, implicit substeps {sum_im}, explicit substeps {sum_ex}");
+    assert!((sum_im - sum_ref).abs() as f64 <= 0.08 * sum_ref as f64, "bonds broken in all: {sum_im} against {sum_ref}");
 }

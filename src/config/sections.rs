@@ -494,9 +494,8 @@ pub struct Dem {
     pub step_choice_window_s: f64,
     /// Local (multirate) stepping: while a long step is taken (creep or quiet
     /// step), the pairs it cannot resolve, with every other pair of their
-    /// grains, integrated over it in substeps of the paper's explicit scheme
-    /// (the whole contact law) of at most 0.1 × `time_step_s` (docs/model.md,
-    /// "The fast pairs' contacts in substeps"), when no more than this many
+    /// grains, integrated over it in substeps (`local_substep_friction`;
+    /// docs/model.md, "The fast pairs' contacts in substeps"), when no more than this many
     /// grains need it; 0: off (a
     /// collision anywhere holds the whole aggregate at the short step, the
     /// behaviour before). 2000 (since 2026-12-25's twentieth session):
@@ -505,6 +504,22 @@ pub struct Dem {
     /// inside the reference's seed-to-seed spread (docs/validation.md and
     /// docs/benchmarks.md, "The fast pairs' contacts in substeps").
     pub local_step_max_grains: usize,
+    /// How the local stepping's substeps step the sliding, twisting and rolling
+    /// dampers: "implicit" (default since 2026-12-25's twenty-second session;
+    /// backward Euler per pair in a warm-started Gauss–Seidel pass over the
+    /// set's pairs at every substep, the normal force with its dissipation
+    /// explicit, substeps of at most `local_implicit_substep_s`: draconid96's
+    /// break-up 1.10 times faster over 3 ms, bonds broken −0.7 %; the breaking
+    /// aggregate −0.25 ± 0.6 bonds against the explicit substeps) or
+    /// "explicit" (the paper's scheme, the whole contact law as forces,
+    /// substeps of at most 0.1 × `time_step_s`, the default before).
+    /// docs/model.md, "Implicit dampers in the substeps".
+    pub local_substep_friction: FrictionIntegration,
+    /// The longest substep with `local_substep_friction = "implicit"` (s):
+    /// 5e-9 is the implicit dampers' step of 2026-12-15 (the normal dissipation
+    /// explicit: its sticking speed −0.85 % against dt → 0). Above 0 (a long
+    /// step shorter than it is one substep).
+    pub local_implicit_substep_s: f64,
 }
 
 /// Time integration of the normal dissipation of Eq. 25 (`dem.normal_dissipation`).
@@ -555,6 +570,8 @@ impl Default for Dem {
             quiet_gap_test: true,
             step_choice_window_s: 5e-7,
             local_step_max_grains: 2000,
+            local_substep_friction: FrictionIntegration::Implicit,
+            local_implicit_substep_s: 5e-9,
         }
     }
 }

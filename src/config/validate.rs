@@ -240,6 +240,7 @@ impl Config {
             ));
         }
         non_negative("dem.step_choice_window_s", d.step_choice_window_s)?;
+        positive("dem.local_implicit_substep_s", d.local_implicit_substep_s)?;
 
         if let Some(t0) = self.thermal.initial_temperature_K {
             positive("thermal.initial_temperature_K", t0)?;

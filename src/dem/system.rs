@@ -38,6 +38,7 @@ use super::contact::ringl_urbassek::{contact_with, normal_force_of, normal_force
 use crate::error::{Error, Result};
 use crate::geometry::vec3::norm;
 use rayon::prelude::*;
+use rustc_hash::{FxHashMap, FxHashSet};
 use std::collections::HashMap;
 
 use crate::geometry::vec3::V3;
@@ -892,6 +893,15 @@ impl Dem {
 
     /// Pairs within the sum of the radii plus the skin, from a cell grid;
     /// contact flags carried over; the per-grain pair lists rebuilt.
+    /// The neighbour lists made again now from the positions as they are
+    /// (what a step does when a grain has moved half the skin; for benchmarks:
+    /// `dustball-bench dem`).
+    pub fn rebuild_lists(&mut self) {
+        let t = std::time::Instant::now();
+        self.rebuild();
+        self.timers.rebuild_s += t.elapsed().as_secs_f64();
+    }
+
     fn rebuild(&mut self) {
         // (the local stepping's pairs found again in the new lists)
         let local = self.local.on().then(|| self.local_pair_grains());
@@ -900,19 +910,25 @@ impl Dem {
         let r_max = g.radius.iter().cloned().fold(0.0, f64::max);
         let reach = 2.0 * r_max + self.skin_m;
         let key = |p: &V3| ((p[0] / reach).floor() as i64, (p[1] / reach).floor() as i64, (p[2] / reach).floor() as i64);
-        let mut cells: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
-        for (i, p) in g.position.iter().enumerate() {
-            cells.entry(key(p)).or_default().push(i as u32);
+        // the cells: the grains sorted by cell (then index), each cell's run found by a hash
+        let keys: Vec<(i64, i64, i64)> = g.position.iter().map(key).collect();
+        let mut by_cell: Vec<u32> = (0..n as u32).collect();
+        by_cell.sort_unstable_by_key(|&i| (keys[i as usize], i));
+        let mut cells: FxHashMap<(i64, i64, i64), (u32, u32)> = FxHashMap::default();
+        cells.reserve(n);
+        for (s, &i) in by_cell.iter().enumerate() {
+            let e = cells.entry(keys[i as usize]).or_insert((s as u32, s as u32));
+            e.1 = s as u32 + 1;
         }
         let clump_of = &self.clump_of;
         let state = |k: usize| self.normal.get(k).copied().unwrap_or_default();
-        let mut old: HashMap<(u32, u32), (bool, NormalState)> =
+        let mut old: FxHashMap<(u32, u32), (bool, NormalState)> =
             self.pairs.iter().enumerate().map(|(k, p)| ((p.i, p.j), (p.in_contact, state(k)))).collect();
         // the damper impulses kept for the next sweep go with their pairs
-        let old_imp: HashMap<(u32, u32), Impulses> = if self.damper_imp.len() == self.pairs.len() {
+        let old_imp: FxHashMap<(u32, u32), Impulses> = if self.damper_imp.len() == self.pairs.len() {
             self.pairs.iter().zip(&self.damper_imp).map(|(p, imp)| ((p.i, p.j), *imp)).collect()
         } else {
-            HashMap::new()
+            FxHashMap::default()
         };
         // the bonds of dissolved clumps are bonds again (their normal dissipation starts anew)
         let at_rest = |&(i, j): &(u32, u32)| {
@@ -920,37 +936,44 @@ impl Dem {
             NormalState::at_rest(r_sum - d2(&g.position[i as usize], &g.position[j as usize]).sqrt())
         };
         old.extend(self.restored.drain(..).map(|b| (b, (true, at_rest(&b)))));
-        let mut normal = Vec::with_capacity(self.pairs.len().max(n));
-        let mut pairs = Vec::with_capacity(self.pairs.len().max(n));
-        for i in 0..n {
-            let (cx, cy, cz) = key(&g.position[i]);
+        // each grain's pairs with the grains after it, in parallel (the lists are
+        // sorted below, so the order they are found in does not matter)
+        let skin = self.skin_m;
+        let neighbours = |i: usize| {
+            let (cx, cy, cz) = keys[i];
+            let mut found: Vec<(PairEntry, NormalState)> = Vec::new();
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     for dz in -1..=1 {
-                        if let Some(list) = cells.get(&(cx + dx, cy + dy, cz + dz)) {
-                            for &j in list {
+                        if let Some(&(from, to)) = cells.get(&(cx + dx, cy + dy, cz + dz)) {
+                            for &j in &by_cell[from as usize..to as usize] {
                                 let ju = j as usize;
                                 if ju <= i || (clump_of[i] != NO_CLUMP && clump_of[i] == clump_of[ju]) {
                                     continue;
                                 }
-                                let cut = g.radius[i] + g.radius[ju] + self.skin_m;
+                                let cut = g.radius[i] + g.radius[ju] + skin;
                                 if d2(&g.position[i], &g.position[ju]) < cut * cut {
                                     let (in_contact, state) = old.get(&(i as u32, j)).copied().unwrap_or_default();
                                     let r_sum = g.radius[i] + g.radius[ju];
-                                    pairs.push(PairEntry { i: i as u32, j, r_sum, in_contact });
-                                    normal.push(((i as u32, j), state));
+                                    found.push((PairEntry { i: i as u32, j, r_sum, in_contact }, state));
                                 }
                             }
                         }
                     }
                 }
             }
-        }
-        pairs.sort_by_key(|p| (p.i, p.j));
-        normal.sort_by_key(|e| e.0);
-        let mut normal: Vec<NormalState> = normal.into_iter().map(|e| e.1).collect();
+            found
+        };
+        let mut found: Vec<(PairEntry, NormalState)> = if self.parallel {
+            (0..n).into_par_iter().with_min_len(CHUNK).flat_map_iter(neighbours).collect()
+        } else {
+            (0..n).flat_map(neighbours).collect()
+        };
+        // (each pair once: the order by (i, j) is the one order)
+        found.sort_unstable_by_key(|e| (e.0.i, e.0.j));
+        let (mut pairs, mut normal): (Vec<PairEntry>, Vec<NormalState>) = found.into_iter().unzip();
         // a contact that was in the old list but is no longer a neighbour has separated
-        let kept: std::collections::HashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
+        let kept: FxHashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
         let inside = |p: &PairEntry| clump_of[p.i as usize] != NO_CLUMP && clump_of[p.i as usize] == clump_of[p.j as usize];
         let lost = self.pairs.iter().filter(|p| p.in_contact && !kept.contains(&(p.i, p.j)) && !inside(p)).count() as u64;
         self.counters.bonds_broken += lost;
@@ -1039,7 +1062,7 @@ impl Dem {
             }
         }
         if self.track_yield {
-            let was: std::collections::HashSet<(u32, u32)> = self.yielded_pairs().into_iter().collect();
+            let was: FxHashSet<(u32, u32)> = self.yielded_pairs().into_iter().collect();
             self.pair_yielded = pairs.iter().map(|p| std::sync::atomic::AtomicBool::new(was.contains(&(p.i, p.j)))).collect();
         }
         // (a new pair, or one whose impulses were not kept, starts from none; the
@@ -1048,7 +1071,7 @@ impl Dem {
         // one that leaves the lists has been apart for a while; the tests never
         // met one, tried on purpose)
         if self.warm_p.len() == n && !old_imp.is_empty() {
-            let listed: std::collections::HashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
+            let listed: FxHashSet<(u32, u32)> = pairs.iter().map(|p| (p.i, p.j)).collect();
             for (&(i, j), imp) in old_imp.iter().filter(|(k, imp)| !listed.contains(k) && **imp != Impulses::default()) {
                 let (i, j) = (i as usize, j as usize);
                 for c in 0..3 {
@@ -2533,18 +2556,15 @@ impl Dem {
     fn flush_kick(&mut self) {
         if let Some(h) = self.kick_due.take() {
             let g = &mut self.grains;
-            for i in 0..g.len() {
-                second_half_kick(
-                    h,
-                    &self.force[i],
-                    &g.external_torque[i],
-                    g.inv_mass[i],
-                    g.inv_inertia[i],
-                    &self.fric_dv[i],
-                    &self.fric_dw[i],
-                    &mut g.velocity[i],
-                    &mut g.angular_velocity[i],
-                );
+            let (force, dv, dw) = (&self.force, &self.fric_dv, &self.fric_dw);
+            let (te, im, ii) = (&g.external_torque, &g.inv_mass, &g.inv_inertia);
+            // (each grain on its own: the same bits on any number of threads)
+            let kick =
+                |(i, (v, w)): (usize, (&mut V3, &mut V3))| second_half_kick(h, &force[i], &te[i], im[i], ii[i], &dv[i], &dw[i], v, w);
+            if self.parallel {
+                g.velocity.par_iter_mut().zip(g.angular_velocity.par_iter_mut()).enumerate().with_min_len(CHUNK).for_each(kick);
+            } else {
+                g.velocity.iter_mut().zip(g.angular_velocity.iter_mut()).enumerate().for_each(kick);
             }
         }
     }

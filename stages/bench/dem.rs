@@ -83,6 +83,7 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
         for &threads in thread_counts {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
             let mut wall = f64::INFINITY;
+            let mut rebuild_best = f64::INFINITY;
             let mut contacts_per_grain = 0.0;
             let mut taken = steps;
             for _ in 0..repeat.max(1) {
@@ -99,14 +100,22 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
                 let copy = std::hint::black_box(pool.install(|| dem.clone()));
                 let copy_s = t_copy.elapsed().as_secs_f64();
                 drop(copy);
+                // what a rebuild of the neighbour lists costs (the fastest of 5)
+                let mut rebuild_s = f64::INFINITY;
+                for _ in 0..5 {
+                    let t = Instant::now();
+                    pool.install(|| dem.rebuild_lists());
+                    rebuild_s = rebuild_s.min(t.elapsed().as_secs_f64());
+                }
                 eprintln!(
-                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; built in {built_s:.3} s; a copy of the DEM {copy_s:.4} s; step {:e} s; timers {}",
+                    "{name}, {threads} threads: {w:.3} s; {} neighbour pairs, {} contacts; built in {built_s:.3} s; a copy of the DEM {copy_s:.4} s; a rebuild of the lists {rebuild_s:.4} s; step {:e} s; timers {}",
                     dem.pair_count(),
                     dem.counters.bonds,
                     dem.last_step_s,
                     serde_json::to_string(&dem.timers).expect("json")
                 );
                 wall = wall.min(w);
+                rebuild_best = rebuild_best.min(rebuild_s);
             }
             // grain-steps of the steps taken; the flight is that of `steps` steps of dt
             let rate = g.len() as f64 * taken as f64 / wall;
@@ -124,7 +133,7 @@ pub fn dem_bench(cfg: &dustball::Config, steps: u64, repeat: usize, only: &[Stri
             cases.push(serde_json::json!({
                 "name": key, "grains": g.len(), "contacts_per_grain": contacts_per_grain, "threads": threads,
                 "time_step_s": dt * steps as f64 / taken as f64, "base_time_step_s": dt, "steps_taken": taken, "friction_integration": format!("{:?}", cfg.dem.friction_integration),
-                "steps": steps, "wall_s": wall, "grain_steps_per_s": rate, "flight_s_per_wall_s": flight,
+                "steps": steps, "wall_s": wall, "rebuild_s": rebuild_best, "grain_steps_per_s": rate, "flight_s_per_wall_s": flight,
             }));
         }
     }

@@ -57,6 +57,10 @@ pub struct ContactLaw {
     /// Most grains whose pairs' normal forces a long step takes in substeps
     /// (0: none; `dem.local_step_max_grains`; `Dem::run_quiet`).
     pub local_step_max_grains: usize,
+    /// The substeps' dampers and longest substep (`dem.local_substep_friction`,
+    /// `dem.local_implicit_substep_s`).
+    pub local_substep_friction: crate::config::FrictionIntegration,
+    pub local_implicit_substep_s: f64,
 }
 
 impl ContactLaw {
@@ -80,6 +84,8 @@ impl ContactLaw {
             quiet_gap_test: cfg.dem.quiet_gap_test,
             step_choice_window_s: cfg.dem.step_choice_window_s,
             local_step_max_grains: cfg.dem.local_step_max_grains,
+            local_substep_friction: cfg.dem.local_substep_friction,
+            local_implicit_substep_s: cfg.dem.local_implicit_substep_s,
         }
     }
 

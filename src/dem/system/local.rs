@@ -31,7 +31,8 @@
 //! the serial loop's to the bit on any number of threads.
 
 use super::{d2, steps_to_deepest_overlap, Dem};
-use crate::dem::contact::implicit::{normal_impulse_due, NormalState};
+use crate::config::FrictionIntegration;
+use crate::dem::contact::implicit::{damper_impulses_along, normal_impulse_due, Body, DamperFactors, Impulses, NormalState};
 use crate::dem::contact::ringl_urbassek::{contact_with, normal_force_with};
 use crate::error::{Error, Result};
 use crate::geometry::vec3::V3;
@@ -170,8 +171,13 @@ pub struct LocalStats {
     pub max_component_grains: u64,
     /// Long steps whose sets were integrated in parallel.
     pub parallel_long_steps: u64,
-    /// Wall time of the selection and the substeps (s).
+    /// Long steps whose sub-stepped pairs were not those of the step before
+    /// (their forces moved between the long step's and the substeps').
+    pub selection_changes: u64,
+    /// Wall time of the selection and the substeps (s), and of the selection
+    /// alone (`Dem::local_update`).
     pub wall_s: f64,
+    pub selection_s: f64,
 }
 
 impl Local {
@@ -245,7 +251,10 @@ impl Dem {
         let n = self.grains.len();
         self.local.limit = Some(limit);
         self.local.window_s = window_s;
-        self.local.max_substep_s = LOCAL_SUBSTEP_FRACTION * base_s;
+        self.local.max_substep_s = match self.law.local_substep_friction {
+            FrictionIntegration::Explicit => LOCAL_SUBSTEP_FRACTION * base_s,
+            FrictionIntegration::Implicit => self.law.local_implicit_substep_s,
+        };
         self.local.full_test = first.is_none();
         self.local.first = first;
         if self.local.slot.len() != n {
@@ -345,6 +354,7 @@ impl Dem {
             )));
         };
         if pairs != self.local.pairs {
+            self.local.stats.selection_changes += 1;
             // a kick left for this step gives the last step's forces
             self.flush_kick();
             let old = std::mem::take(&mut self.local.pairs);
@@ -380,7 +390,9 @@ impl Dem {
         // the sweep leaves the sub-stepped pairs to the substeps (they are not in contact for it)
         self.local.in_contact =
             self.local.pairs.iter().map(|&k| std::mem::replace(&mut self.pairs[k as usize].in_contact, false)).collect();
-        self.local.stats.wall_s += t0.elapsed().as_secs_f64();
+        let took = t0.elapsed().as_secs_f64();
+        self.local.stats.wall_s += took;
+        self.local.stats.selection_s += took;
         Ok(())
     }
 
@@ -450,6 +462,122 @@ impl Dem {
         }
         let consts = &self.consts;
         let pairs = &self.pairs;
+        let implicit = law.local_substep_friction == FrictionIntegration::Implicit;
+        let radius = &gr.radius;
+        // `dem.local_substep_friction = "implicit"`: per substep the half kick of the
+        // normal forces, the dampers of every touching pair over the substep (backward
+        // Euler, one Gauss–Seidel pass in the set's pair order, started from each
+        // pair's impulses of the substep before when `dem.damper_warm_start`), the
+        // drift, the normal forces (Eqs. 1 and 25, the dissipation of the velocity
+        // after the dampers) at the new positions and their half kick
+        let warm = law.damper_warm_start;
+        let implicit_substeps = |c: &Component,
+                                 mut x: Vec<V3>,
+                                 mut v: Vec<V3>,
+                                 mut w: Vec<V3>,
+                                 im: Vec<f64>,
+                                 ii: Vec<f64>,
+                                 mut in_contact: Vec<bool>|
+         -> Integrated {
+            let n = c.slots.len();
+            let factors: Vec<DamperFactors> = c
+                .pairs
+                .iter()
+                .map(|p| {
+                    let (ga, gb) = (grains[c.slots[p.a]] as usize, grains[c.slots[p.b]] as usize);
+                    DamperFactors::new(law, &consts[p.k], (radius[ga], radius[gb]), (im[p.a], ii[p.a]), (im[p.b], ii[p.b]), h)
+                })
+                .collect();
+            let mut stored = vec![Impulses::default(); c.pairs.len()];
+            let mut force = vec![[0.0f64; 3]; n];
+            let mut events = [0u64; 3];
+            let mut unresolved: Option<(f64, usize, usize, f64)> = None;
+            let mut normal_forces = |x: &[V3], v: &[V3], force: &mut [V3], count: bool| {
+                force.iter_mut().for_each(|f| *f = [0.0; 3]);
+                for (p, on) in c.pairs.iter().zip(in_contact.iter_mut()) {
+                    let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
+                    let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
+                    let touching = dd < p.r_sum * p.r_sum && dd != 0.0;
+                    if !touching {
+                        if count && *on {
+                            *on = false;
+                            events[2] += 1;
+                        }
+                        continue;
+                    }
+                    let d = dd.sqrt();
+                    let vn = (0..3).map(|c| (v[p.a][c] - v[p.b][c]) * d_vec[c]).sum::<f64>() / d;
+                    if count && !*on {
+                        *on = true;
+                        events[if vn < v_stick { 0 } else { 1 }] += 1;
+                        let res = if vn > 0.0 {
+                            steps_to_deepest_overlap(vn, im[p.a] + im[p.b], consts[p.k].k_hertz(law), h)
+                        } else {
+                            f64::INFINITY
+                        };
+                        if res < super::MIN_COLLISION_STEPS && unresolved.is_none_or(|u| res < u.0) {
+                            unresolved = Some((res, grains[c.slots[p.a]] as usize, grains[c.slots[p.b]] as usize, vn));
+                        }
+                    }
+                    let f = normal_force_with(law, &consts[p.k], p.r_sum - d, vn) / d;
+                    for c in 0..3 {
+                        force[p.a][c] += f * d_vec[c];
+                        force[p.b][c] -= f * d_vec[c];
+                    }
+                }
+            };
+            normal_forces(&x, &v, &mut force, false);
+            for _ in 0..m {
+                for s in 0..n {
+                    for c in 0..3 {
+                        v[s][c] += 0.5 * h * force[s][c] * im[s];
+                    }
+                }
+                if warm {
+                    for (p, imp) in c.pairs.iter().zip(&stored) {
+                        let (mut bi, mut bj) = (
+                            Body { v: v[p.a], w: w[p.a], inv_mass: im[p.a], inv_inertia: ii[p.a] },
+                            Body { v: v[p.b], w: w[p.b], inv_mass: im[p.b], inv_inertia: ii[p.b] },
+                        );
+                        imp.apply(&mut bi, &mut bj);
+                        (v[p.a], w[p.a], v[p.b], w[p.b]) = (bi.v, bi.w, bj.v, bj.w);
+                    }
+                }
+                for ((p, f), imp) in c.pairs.iter().zip(&factors).zip(stored.iter_mut()) {
+                    let (mut bi, mut bj) = (
+                        Body { v: v[p.a], w: w[p.a], inv_mass: im[p.a], inv_inertia: ii[p.a] },
+                        Body { v: v[p.b], w: w[p.b], inv_mass: im[p.b], inv_inertia: ii[p.b] },
+                    );
+                    // (the warm start's impulses taken back first)
+                    imp.negated().apply(&mut bi, &mut bj);
+                    *imp = Impulses::default();
+                    let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
+                    let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
+                    if dd < p.r_sum * p.r_sum && dd != 0.0 {
+                        let d = dd.sqrt();
+                        let nrm = d_vec.map(|c| c / d);
+                        let (_, new) = damper_impulses_along(law, &consts[p.k], f, nrm, d, p.r_sum - d, h, &bi, &bj);
+                        new.apply(&mut bi, &mut bj);
+                        if warm {
+                            *imp = new;
+                        }
+                    }
+                    (v[p.a], w[p.a], v[p.b], w[p.b]) = (bi.v, bi.w, bj.v, bj.w);
+                }
+                for s in 0..n {
+                    for c in 0..3 {
+                        x[s][c] += h * v[s][c];
+                    }
+                }
+                normal_forces(&x, &v, &mut force, true);
+                for s in 0..n {
+                    for c in 0..3 {
+                        v[s][c] += 0.5 * h * force[s][c] * im[s];
+                    }
+                }
+            }
+            Integrated { x, v, w, in_contact, events, unresolved }
+        };
         let work = |c: &Component| -> Integrated {
             let n = c.slots.len();
             let mut x: Vec<V3> = c.slots.iter().map(|&s| x[s]).collect();
@@ -502,6 +630,9 @@ impl Dem {
                     }
                 }
             };
+            if implicit {
+                return implicit_substeps(c, x, v, w, im, ii, in_contact);
+            }
             forces(&x, &v, &w, &mut force, &mut torque, false);
             for _ in 0..m {
                 for s in 0..n {

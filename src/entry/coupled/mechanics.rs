@@ -165,6 +165,16 @@ impl Mechanics for DemMotion {
         self.dem.grains = grains.permuted(&self.order);
         self.previous = self.dem.counters;
         let r = self.dem.run_quiet(self.steps).map(|_| ());
+        if std::env::var_os("DUSTBALL_DEM_TRACE").is_some() {
+            // the DEM's own timers and counters after each transient step (cumulative
+            // since the mechanics were made; `scripts/dem_trace_summary.py`)
+            let d = &self.dem;
+            let line = serde_json::json!({
+                "dem_time_s": d.time_s, "steps": d.counters.steps, "neighbour_rebuilds": d.counters.neighbour_rebuilds,
+                "pairs": d.pair_count(), "timers": d.timers, "local": d.local_stats(),
+            });
+            eprintln!("dem-trace {line}");
+        }
         if r.is_ok() {
             self.contacts = canonical_contacts(self.dem.contacts(), &self.order);
         }
