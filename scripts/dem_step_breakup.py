@@ -115,6 +115,7 @@ SCHEMES = {
     "lc25 (local stepping, creep step 2.5e-7 s)": ['coupling.mechanics="dem"', "dem.creep_step_factor=25"],
     # issue 16, 2026-12-25 (twenty-second session): the substeps' dampers implicit (backward Euler per pair
     # in a sweep over the set's pairs), the substeps up to dem.local_implicit_substep_s instead of 1e-9 s
+    "lex (local stepping, the paper's explicit scheme in substeps of 1e-9 s: the default before)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="explicit"'],
     "lis5 (local stepping, implicit dampers in substeps of 5e-9 s)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="implicit"'],
     "lis25 (local stepping, implicit dampers in substeps of 2.5e-9 s)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="implicit"', "dem.local_implicit_substep_s=2.5e-9"],
     "lis10 (local stepping, implicit dampers in substeps of 1e-8 s)": ['coupling.mechanics="dem"', 'dem.local_substep_friction="implicit"', "dem.local_implicit_substep_s=1e-8"],

@@ -156,6 +156,21 @@ fn a_cluster_hit_at_1_m_s_keeps_its_momenta_and_takes_a_third_of_the_steps() {
     assert!(loc.grains.kinetic_energy() < ke0, "kinetic energy {} from {ke0}", loc.grains.kinetic_energy());
 }
 
+/// Eight aggregates of ~265 grains (1e-7 kg, seeds 1–8) at rest, each with a
+/// grain flying at its +x side at 1 m/s.
+fn eight_aggregates_hit_at_1_m_s() -> Vec<(u64, Grains)> {
+    (1..9u64)
+        .map(|seed| {
+            let mut c = Config::default();
+            c.aggregate.mass_kg = 1e-7;
+            c.aggregate.seed = seed;
+            c.aggregate.porosity_tolerance = 0.02;
+            let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
+            (seed, aimed(Grains::new(a.position, a.radius, 3000.0), 1.0))
+        })
+        .collect()
+}
+
 #[test]
 fn impacts_at_1_m_s_on_eight_aggregates_break_the_bonds_of_the_papers_step() {
     // eight aggregates of ~265 grains at rest, each hit at 1 m/s on its +x side,
@@ -164,13 +179,7 @@ fn impacts_at_1_m_s_on_eight_aggregates_break_the_bonds_of_the_papers_step() {
     // in all, case by case -1.1 ± 2.2; without local stepping 174)
     let (mut sum_ref, mut sum_loc, mut sum_def) = (0i64, 0i64, 0i64);
     let mut cases = 0;
-    for seed in 1..9u64 {
-        let mut c = Config::default();
-        c.aggregate.mass_kg = 1e-7;
-        c.aggregate.seed = seed;
-        c.aggregate.porosity_tolerance = 0.02;
-        let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
-        let g = aimed(Grains::new(a.position, a.radius, 3000.0), 1.0);
+    for (seed, g) in eight_aggregates_hit_at_1_m_s() {
         let n = g.len();
         let reference = run(paper(), g.clone(), 1e-9, 2e-5);
         let loc = run(local(n / 2), g.clone(), 1e-8, 2e-5);
@@ -362,13 +371,7 @@ fn implicit_substeps_on_eight_aggregates_hit_at_1_m_s_break_the_bonds_of_the_pap
     // the explicit substeps' 166, seed by seed -1 to -5 or equal; 4.6 times
     // fewer substeps)
     let (mut sum_ref, mut sum_im, mut sum_ex) = (0i64, 0i64, 0i64);
-    for seed in 1..9u64 {
-        let mut c = Config::default();
-        c.aggregate.mass_kg = 1e-7;
-        c.aggregate.seed = seed;
-        c.aggregate.porosity_tolerance = 0.02;
-        let a = dustball::aggregate::build(&c, &|_, _| {}).unwrap();
-        let g = aimed(Grains::new(a.position, a.radius, 3000.0), 1.0);
+    for (seed, g) in eight_aggregates_hit_at_1_m_s() {
         let n = g.len();
         let reference = run(paper(), g.clone(), 1e-9, 2e-5);
         let explicit = run(local(n / 2), g.clone(), 1e-8, 2e-5);

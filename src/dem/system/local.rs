@@ -86,6 +86,14 @@ struct Integrated {
     unresolved: Option<(f64, usize, usize, f64)>,
 }
 
+/// The contacts a set's substeps made below and above the sticking speed, and
+/// broken; the least resolved new contact (as in [`Integrated`]).
+#[derive(Default)]
+struct Events {
+    counts: [u64; 3],
+    unresolved: Option<(f64, usize, usize, f64)>,
+}
+
 /// The components of `n` slots joined by the pairs `ps` (union–find), the
 /// largest first (ties by their first slot), each with its pairs in their
 /// order in `ps`.
@@ -470,6 +478,34 @@ impl Dem {
         // pair's impulses of the substep before when `dem.damper_warm_start`), the
         // drift, the normal forces (Eqs. 1 and 25, the dissipation of the velocity
         // after the dampers) at the new positions and their half kick
+        // pair p of set c at the positions x and velocities v (the set's slots): None
+        // apart, else (x_b − x_a, its length, the approach speed); with `count`, a
+        // contact made (below or above the sticking speed) or broken is counted, and
+        // the least resolved new contact noted
+        #[allow(clippy::too_many_arguments)]
+        let touch = |c: &Component, p: &SubPair, x: &[V3], v: &[V3], im: &[f64], on: &mut bool, count: bool, ev: &mut Events| {
+            let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
+            let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
+            if !(dd < p.r_sum * p.r_sum && dd != 0.0) {
+                if count && *on {
+                    *on = false;
+                    ev.counts[2] += 1;
+                }
+                return None;
+            }
+            let d = dd.sqrt();
+            let vn = (0..3).map(|c| (v[p.a][c] - v[p.b][c]) * d_vec[c]).sum::<f64>() / d;
+            if count && !*on {
+                *on = true;
+                ev.counts[if vn < v_stick { 0 } else { 1 }] += 1;
+                let res =
+                    if vn > 0.0 { steps_to_deepest_overlap(vn, im[p.a] + im[p.b], consts[p.k].k_hertz(law), h) } else { f64::INFINITY };
+                if res < super::MIN_COLLISION_STEPS && ev.unresolved.is_none_or(|u| res < u.0) {
+                    ev.unresolved = Some((res, grains[c.slots[p.a]] as usize, grains[c.slots[p.b]] as usize, vn));
+                }
+            }
+            Some((d_vec, d, vn))
+        };
         let warm = law.damper_warm_start;
         let implicit_substeps = |c: &Component,
                                  mut x: Vec<V3>,
@@ -490,35 +526,11 @@ impl Dem {
                 .collect();
             let mut stored = vec![Impulses::default(); c.pairs.len()];
             let mut force = vec![[0.0f64; 3]; n];
-            let mut events = [0u64; 3];
-            let mut unresolved: Option<(f64, usize, usize, f64)> = None;
+            let mut ev = Events::default();
             let mut normal_forces = |x: &[V3], v: &[V3], force: &mut [V3], count: bool| {
                 force.iter_mut().for_each(|f| *f = [0.0; 3]);
                 for (p, on) in c.pairs.iter().zip(in_contact.iter_mut()) {
-                    let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
-                    let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
-                    let touching = dd < p.r_sum * p.r_sum && dd != 0.0;
-                    if !touching {
-                        if count && *on {
-                            *on = false;
-                            events[2] += 1;
-                        }
-                        continue;
-                    }
-                    let d = dd.sqrt();
-                    let vn = (0..3).map(|c| (v[p.a][c] - v[p.b][c]) * d_vec[c]).sum::<f64>() / d;
-                    if count && !*on {
-                        *on = true;
-                        events[if vn < v_stick { 0 } else { 1 }] += 1;
-                        let res = if vn > 0.0 {
-                            steps_to_deepest_overlap(vn, im[p.a] + im[p.b], consts[p.k].k_hertz(law), h)
-                        } else {
-                            f64::INFINITY
-                        };
-                        if res < super::MIN_COLLISION_STEPS && unresolved.is_none_or(|u| res < u.0) {
-                            unresolved = Some((res, grains[c.slots[p.a]] as usize, grains[c.slots[p.b]] as usize, vn));
-                        }
-                    }
+                    let Some((d_vec, d, vn)) = touch(c, p, x, v, &im, on, count, &mut ev) else { continue };
                     let f = normal_force_with(law, &consts[p.k], p.r_sum - d, vn) / d;
                     for c in 0..3 {
                         force[p.a][c] += f * d_vec[c];
@@ -576,7 +588,7 @@ impl Dem {
                     }
                 }
             }
-            Integrated { x, v, w, in_contact, events, unresolved }
+            Integrated { x, v, w, in_contact, events: ev.counts, unresolved: ev.unresolved }
         };
         let work = |c: &Component| -> Integrated {
             let n = c.slots.len();
@@ -588,37 +600,13 @@ impl Dem {
             let mut in_contact: Vec<bool> = c.pairs.iter().map(|p| pairs[p.k].in_contact).collect();
             let mut force = vec![[0.0f64; 3]; n];
             let mut torque = vec![[0.0f64; 3]; n];
-            let mut events = [0u64; 3];
-            let mut unresolved: Option<(f64, usize, usize, f64)> = None;
+            let mut ev = Events::default();
             // forces on the slots at x with the approach speeds of v; contacts made and broken
             let mut forces = |x: &[V3], v: &[V3], w: &[V3], force: &mut [V3], torque: &mut [V3], count: bool| {
                 force.iter_mut().for_each(|f| *f = [0.0; 3]);
                 torque.iter_mut().for_each(|t| *t = [0.0; 3]);
                 for (p, on) in c.pairs.iter().zip(in_contact.iter_mut()) {
-                    let d_vec = [0, 1, 2].map(|c| x[p.b][c] - x[p.a][c]);
-                    let dd = d_vec[0] * d_vec[0] + d_vec[1] * d_vec[1] + d_vec[2] * d_vec[2];
-                    let touching = dd < p.r_sum * p.r_sum && dd != 0.0;
-                    if !touching {
-                        if count && *on {
-                            *on = false;
-                            events[2] += 1;
-                        }
-                        continue;
-                    }
-                    let d = dd.sqrt();
-                    let vn = (0..3).map(|c| (v[p.a][c] - v[p.b][c]) * d_vec[c]).sum::<f64>() / d;
-                    if count && !*on {
-                        *on = true;
-                        events[if vn < v_stick { 0 } else { 1 }] += 1;
-                        let res = if vn > 0.0 {
-                            steps_to_deepest_overlap(vn, im[p.a] + im[p.b], consts[p.k].k_hertz(law), h)
-                        } else {
-                            f64::INFINITY
-                        };
-                        if res < super::MIN_COLLISION_STEPS && unresolved.is_none_or(|u| res < u.0) {
-                            unresolved = Some((res, grains[c.slots[p.a]] as usize, grains[c.slots[p.b]] as usize, vn));
-                        }
-                    }
+                    let Some((d_vec, d, _)) = touch(c, p, x, v, &im, on, count, &mut ev) else { continue };
                     // the whole contact law, explicit (Eqs. 24–29)
                     let v_rel = [0, 1, 2].map(|c| v[p.a][c] - v[p.b][c]);
                     let r = contact_with(law, &consts[p.k], d_vec, d, p.r_sum - d, v_rel, w[p.a], w[p.b]);
@@ -650,7 +638,7 @@ impl Dem {
                     }
                 }
             }
-            Integrated { x, v, w, in_contact, events, unresolved }
+            Integrated { x, v, w, in_contact, events: ev.counts, unresolved: ev.unresolved }
         };
         // (the largest sets first, so that two threads share the work evenly)
         let done: Vec<Integrated> = if self.parallel && comps.len() > 1 && ps.len() * m >= LOCAL_PARALLEL_PAIR_SUBSTEPS {
