@@ -1,9 +1,12 @@
 //! Local (multirate) stepping (`dem.local_step_max_grains`, docs/model.md,
 //! "The fast pairs' contacts in substeps"): while a long step of
 //! `Dem::run_quiet` is taken, the few pairs it cannot resolve, and every other
-//! pair of their grains, are integrated over it in substeps of the paper's
-//! explicit scheme (the whole contact law, Eqs. 24–29), the rest of the
-//! aggregate and every other pair at the long step.
+//! pair of their grains, are integrated over it in substeps, the rest of the
+//! aggregate and every other pair at the long step. The substeps take the
+//! whole contact law (Eqs. 24–29) with implicit dampers (backward Euler per
+//! pair, a warm-started Gauss–Seidel pass over the set's pairs each substep;
+//! `dem.local_substep_friction = "implicit"`, the default) or as the paper's
+//! explicit scheme (`"explicit"`, substeps of 0.1 × `dem.time_step_s`).
 //!
 //! The split is Strang's: each long step is the half kick of the other pairs'
 //! forces, the implicit damper sweep over the other pairs (the sub-stepped
@@ -472,12 +475,6 @@ impl Dem {
         let pairs = &self.pairs;
         let implicit = law.local_substep_friction == FrictionIntegration::Implicit;
         let radius = &gr.radius;
-        // `dem.local_substep_friction = "implicit"`: per substep the half kick of the
-        // normal forces, the dampers of every touching pair over the substep (backward
-        // Euler, one Gauss–Seidel pass in the set's pair order, started from each
-        // pair's impulses of the substep before when `dem.damper_warm_start`), the
-        // drift, the normal forces (Eqs. 1 and 25, the dissipation of the velocity
-        // after the dampers) at the new positions and their half kick
         // pair p of set c at the positions x and velocities v (the set's slots): None
         // apart, else (x_b − x_a, its length, the approach speed); with `count`, a
         // contact made (below or above the sticking speed) or broken is counted, and
@@ -507,6 +504,12 @@ impl Dem {
             Some((d_vec, d, vn))
         };
         let warm = law.damper_warm_start;
+        // `dem.local_substep_friction = "implicit"`: per substep the half kick of the
+        // normal forces, the dampers of every touching pair over the substep (backward
+        // Euler, one Gauss–Seidel pass in the set's pair order, started from each
+        // pair's impulses of the substep before when `dem.damper_warm_start`), the
+        // drift, the normal forces (Eqs. 1 and 25, the dissipation of the velocity
+        // after the dampers) at the new positions and their half kick
         let implicit_substeps = |c: &Component,
                                  mut x: Vec<V3>,
                                  mut v: Vec<V3>,
