@@ -947,3 +947,53 @@ mod partial_rigid {
         }
     }
 }
+
+#[test]
+fn the_dem_trace_gives_the_dems_timers_per_transient_step_and_changes_no_output() {
+    // `DUSTBALL_DEM_TRACE=1`: one `dem-trace` JSON line per transient step of
+    // the DEM phase on stderr, its counts cumulative within a mechanics (they
+    // restart at a boundary); the outputs as without it, to the bit
+    let (plain, traced) = (tmp("trace-plain"), tmp("trace-on"));
+    for d in [&plain, &traced] {
+        let st = stage("dustball-aggregate", d, &[]).output().unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    }
+    let a = stage("dustball-entry", &plain, &["--set", "entry.max_dem_time_s=5e-5"]).output().unwrap();
+    let b = stage("dustball-entry", &traced, &["--set", "entry.max_dem_time_s=5e-5"]).env("DUSTBALL_DEM_TRACE", "1").output().unwrap();
+    assert!(a.status.success() && b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+    assert!(!String::from_utf8_lossy(&a.stderr).contains("dem-trace"));
+    let err = String::from_utf8_lossy(&b.stderr).to_string();
+    let lines: Vec<serde_json::Value> =
+        err.lines().filter_map(|l| l.strip_prefix("dem-trace ")).map(|l| serde_json::from_str(l).expect("a JSON line")).collect();
+    // 5e-5 s of DEM in transient steps of 5 µs
+    assert_eq!(lines.len(), 10, "{err}");
+    let steps: Vec<u64> = lines.iter().map(|l| l["steps"].as_u64().unwrap()).collect();
+    assert!(steps.windows(2).all(|w| w[1] > w[0] || w[1] < w[0] / 2), "steps {steps:?}");
+    for l in &lines {
+        for k in ["friction_s", "pairs_s", "drift_s", "rebuild_s"] {
+            assert!(l["timers"][k].as_f64().unwrap() >= 0.0, "{k}: {l}");
+        }
+        assert!(l["pairs"].as_u64().unwrap() > 0 && l["local"]["wall_s"].as_f64().unwrap() >= 0.0, "{l}");
+    }
+    assert!(lines.last().unwrap()["timers"]["friction_s"].as_f64().unwrap() > 0.0);
+    for f in ["entry_history.parquet", "separated.parquet"] {
+        let (x, y) = (common::table(&plain.join(f)), common::table(&traced.join(f)));
+        for ((n, u), (m, v)) in x.iter().zip(&y) {
+            assert_eq!(n, m);
+            if !n.starts_with("wall_") {
+                assert!(u.iter().zip(v).all(|(p, q)| p.to_bits() == q.to_bits()), "{f}: {n}");
+            }
+        }
+    }
+    // the summary script reads them (one window of 5 transient steps)
+    std::fs::write(traced.join("stderr.log"), &err).unwrap();
+    let py = std::process::Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/dem_trace_summary.py"))
+        .arg(traced.join("stderr.log"))
+        .arg("5")
+        .output()
+        .unwrap();
+    assert!(py.status.success(), "{}", String::from_utf8_lossy(&py.stderr));
+    let table = String::from_utf8_lossy(&py.stdout);
+    assert_eq!(table.lines().filter(|l| l.starts_with("| 0-4 ") || l.starts_with("| 5-9 ")).count(), 2, "{table}");
+}
